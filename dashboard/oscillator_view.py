@@ -1,0 +1,163 @@
+"""Oscillator inputs: placement, force, frequency, shock tool, force model; the tool's geometry; the
+placement-sweep range that the Run button uses."""
+from __future__ import annotations
+
+import numpy as np
+import panel as pn
+import param
+
+from dashboard import units as U
+from dashboard.forms import QuantityForm, quantity
+from engine.study import MIN_DISTANCE_FROM_BIT
+
+
+class OscillatorView(QuantityForm):
+    """The hydraulic oscillator (pulser + shock tool) and where it sits."""
+
+    distance = quantity("oscillator.distance_from_bit")
+    force = quantity("oscillator.force_amplitude")
+    frequency = quantity("oscillator.frequency")
+    stiffness = quantity("oscillator.shock_tool_stiffness")
+    force_model = quantity("oscillator.force_model")
+    length = quantity("oscillator.length")
+    od = quantity("oscillator.od")
+    id = quantity("oscillator.id")
+    linear_mass = quantity("oscillator.linear_mass")
+    modulus = quantity("oscillator.youngs_modulus")
+
+    FIELDS = {"distance": "oscillator.distance_from_bit", "force": "oscillator.force_amplitude",
+              "frequency": "oscillator.frequency", "stiffness": "oscillator.shock_tool_stiffness",
+              "force_model": "oscillator.force_model", "length": "oscillator.length", "od": "oscillator.od",
+              "id": "oscillator.id", "linear_mass": "oscillator.linear_mass", "modulus": "oscillator.youngs_modulus"}
+
+    def __init__(self, session, **params):
+        super().__init__(session, **params)
+        self._info = pn.pane.Markdown(self._wave_text(), margin=(0, 10))
+        session.param.watch(lambda e: setattr(self._info, "object", self._wave_text()), ["case", "units"])
+
+    def _wave_text(self) -> str:
+        from engine.study import quarter_wave_lines
+
+        case, system = self.session.case, self.session.units
+        try:
+            lines = quarter_wave_lines(case, 500.0)
+        except Exception:  # a string shorter than 500 m: no overlay text
+            return ""
+        lam = U.to_display(lines["wavelength_m"], "length", system)
+        c = U.to_display(lines["wave_speed_m_s"], "length", system)
+        u = U.label("length", system)
+        mind = U.to_display(MIN_DISTANCE_FROM_BIT, "length", system)
+        return (f"Wave speed near the bit ≈ {c:,.0f} {u}/s, so λ = c/f ≈ **{lam:,.0f} {u}**: DETF peaks are "
+                f"expected near odd ¼λ ({lam / 4:,.0f}, {3 * lam / 4:,.0f} {u}) and dips near ½λ multiples. "
+                f"Keep the tool ≥ {mind:,.0f} {u} from the bit (MWD).")
+
+    def __panel__(self):
+        w = self.widget
+        return pn.Column(
+            pn.pane.Markdown("#### Oscillator", margin=(0, 10)),
+            w("distance"), w("force"), w("frequency"), w("stiffness"), w("force_model"),
+            self._info,
+            pn.Card(w("length"), w("od"), w("id"), w("linear_mass"), w("modulus"),
+                    title="Tool geometry", collapsed=True, sizing_mode="stretch_width"),
+            sizing_mode="stretch_width",
+        )
+
+
+class SweepSettings(pn.viewable.Viewer):
+    """A sweep's range in display units: `spec()` gives the SI values for the runner.
+
+    Used twice: the placement sweep of the Run button (key fixed), and the parameter sweep (key chosen).
+    """
+
+    key = param.Selector(default="oscillator.distance_from_bit", objects=[], doc="Parameter to sweep.")
+    start = param.Number(default=75.0, doc="First value, display units.")
+    stop = param.Number(default=450.0, doc="Last value, display units.")
+    count = param.Integer(default=16, bounds=(2, 40), doc="Number of values (evenly spaced, ends included).")
+    series_key = param.Selector(default="none", objects=["none"], doc="Optional second parameter: one curve per value.")
+    series_values = param.String(default="", doc="Values of the second parameter, comma-separated, display units.")
+
+    def __init__(self, session, keys, **params):
+        from dashboard.state import QUANTITIES, SWEEPABLE
+
+        self._quantities, self._sweepable = QUANTITIES, SWEEPABLE
+        super().__init__(**params)
+        self.session = session
+        self.param.key.objects = {QUANTITIES[k][0]: k for k in keys}
+        self.param.series_key.objects = {"none": "none", **{QUANTITIES[k][0]: k for k in SWEEPABLE}}
+        if self.key not in keys:
+            self.key = keys[0]
+        self._units = session.units
+        self._reset_range()
+        session.param.watch(self._on_units, "units")
+
+    def _dim(self, key):
+        return self._quantities[key][1]
+
+    @param.depends("key", watch=True)
+    def _reset_range(self):
+        lo, hi, n = self._sweepable[self.key]
+        dim, system = self._dim(self.key), self.session.units
+        self.param.update(start=U.to_display(lo, dim, system), stop=U.to_display(hi, dim, system), count=n)
+        self._relabel()
+
+    @param.depends("series_key", watch=True)
+    def _relabel(self):
+        system = self.session.units
+        dim = self._dim(self.key)
+        self.param.start.label = U.with_unit("From", dim, system)
+        self.param.stop.label = U.with_unit("To", dim, system)
+        if self.series_key == "none":
+            self.param.series_values.label = "Second parameter values"
+        else:
+            self.param.series_values.label = U.with_unit("Values", self._dim(self.series_key), system)
+
+    def _on_units(self, event):
+        old, new = event.old, event.new
+        dim = self._dim(self.key)
+        conv = lambda v, d: U.to_display(U.from_display(v, d, old), d, new)  # noqa: E731
+        values = {"start": conv(self.start, dim), "stop": conv(self.stop, dim)}
+        if self.series_key != "none" and self.series_values.strip():
+            try:
+                sv = [conv(v, self._dim(self.series_key)) for v in self._series_numbers()]
+                values["series_values"] = ", ".join(f"{v:.6g}" for v in sv)
+            except ValueError:
+                pass
+        self.param.update(**values)
+        self._relabel()
+
+    def _series_numbers(self):
+        return [float(t) for t in self.series_values.replace(";", ",").split(",") if t.strip()]
+
+    def spec(self) -> dict:
+        """{'key', 'values' (SI list), 'series' (None or (key, SI list))}; raises ValueError on bad text."""
+        system = self.session.units
+        dim = self._dim(self.key)
+        values = np.linspace(self.start, self.stop, self.count)
+        values = [float(U.from_display(float(v), dim, system)) for v in values]
+        if self.key in ("drilling.rop_ref", "oscillator.frequency", "oscillator.shock_tool_stiffness",
+                        "drilling.wob", "oscillator.force_amplitude") and min(values) <= 0:
+            raise ValueError(f"{self._quantities[self.key][0]}: the range must be above zero")
+        series = None
+        if self.series_key != "none":
+            if self.series_key == self.key:
+                raise ValueError("the second parameter must differ from the swept one")
+            try:
+                nums = self._series_numbers()
+            except ValueError:
+                raise ValueError(f"second parameter values {self.series_values!r}: not a list of numbers") from None
+            if not nums:
+                raise ValueError("give the second parameter's values, e.g. '20, 40'")
+            sdim = self._dim(self.series_key)
+            series = (self.series_key, [float(U.from_display(v, sdim, system)) for v in nums])
+        return {"key": self.key, "values": values, "series": series}
+
+    def __panel__(self):
+        widgets = []
+        if len(self.param.key.objects) > 1:
+            widgets.append(pn.widgets.Select.from_param(self.param.key, name="Parameter"))
+        widgets += [pn.Row(pn.widgets.FloatInput.from_param(self.param.start, width=110),
+                           pn.widgets.FloatInput.from_param(self.param.stop, width=110),
+                           pn.widgets.IntInput.from_param(self.param.count, width=80, name="Points")),
+                    pn.widgets.Select.from_param(self.param.series_key, name="Second parameter (curve family)"),
+                    pn.widgets.TextInput.from_param(self.param.series_values, placeholder="e.g. 20, 40")]
+        return pn.Column(*widgets, sizing_mode="stretch_width")

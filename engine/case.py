@@ -1,0 +1,406 @@
+"""The case file: one JSON document that fully describes a job, and its conversion to SI values.
+
+Quantities are plain numbers in SI base units or strings with units ("60 kN", "6.5 m/h", "19.5 lb/ft").
+Unknown keys, missing required keys, wrong units and out-of-range values raise InputError naming the key.
+Defaults exist only for numerics and the tool's own geometry; each default that touches the physics is
+reported in `Case.notes`, so nothing changes the answer silently.
+
+`Case.document` is the normalised document (SI numbers, survey stations inline): what is saved, hashed for
+caching, and edited by `with_value` (the CLI's --set and the sweeps).
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from engine.errors import InputError
+from engine.string import STEEL_E, STEEL_RHO, Component, Oscillator
+from engine.trajectory import Survey
+from engine.units import to_si
+
+# Section -> key -> (dimension, default or REQUIRED, (low, high) bounds in SI, inclusive; None = open).
+REQUIRED = object()
+SCHEMA = {
+    "hole": {
+        "bit_diameter": ("length", REQUIRED, (0.05, 1.0)),
+        "casing_shoe": ("length", REQUIRED, (0.0, None)),
+        "friction_cased": ("dimensionless", REQUIRED, (0.0, 1.0)),
+        "friction_open": ("dimensionless", REQUIRED, (0.0, 1.0)),
+    },
+    "mud": {
+        "density": ("density", REQUIRED, (700.0, 2600.0)),
+        "plastic_viscosity": ("viscosity", REQUIRED, (0.0, 0.5)),
+        "yield_point": ("pressure", REQUIRED, (0.0, 100.0)),
+        "flow_rate": ("flow_rate", REQUIRED, (0.0, 0.2)),
+    },
+    "oscillator": {
+        "distance_from_bit": ("length", REQUIRED, (0.0, None)),
+        "force_amplitude": ("force", REQUIRED, (0.0, 1e6)),
+        "frequency": ("frequency", REQUIRED, (0.1, 200.0)),
+        "shock_tool_stiffness": ("stiffness", REQUIRED, (1e3, 1e11)),
+        "force_model": ("choice:pulser,pump_open", "pulser", None),
+        "length": ("length", 8.0, (0.5, 30.0)),
+        "od": ("length", 0.172, (0.05, 0.5)),
+        "id": ("length", 0.057, (0.0, 0.5)),
+        "linear_mass": ("linear_mass", 150.0, (1.0, 2000.0)),
+        "youngs_modulus": ("pressure", STEEL_E, (1e9, 1e12)),
+    },
+    "drilling": {
+        "wob": ("force", REQUIRED, (0.0, 2e6)),
+        "rop_ref": ("speed", REQUIRED, (1e-7, 0.1)),
+        "wob_ref": ("force", REQUIRED, (1.0, 2e6)),
+        "wob_threshold": ("force", REQUIRED, (0.0, 2e6)),
+    },
+    "numerics": {
+        "element_length": ("length", 2.0, (0.05, 100.0)),
+        "duration": ("time", 60.0, (0.01, 3600.0)),
+        "transient": ("time", 10.0, (0.0, 3600.0)),
+        "sample_interval": ("time", 0.005, (1e-5, 1.0)),
+        "time_step_safety": ("dimensionless", 0.9, (0.05, 0.99)),
+        "blocks": ("count", 10, (2, 1000)),
+        "bit_model": ("choice:rock,fixed", "rock", None),
+        "contact_update": ("bool", False, None),
+        "damping": ("damping", None, (0.0, 1e6)),
+    },
+}
+COMPONENT_KEYS = {
+    "name": ("text", REQUIRED, None),
+    "kind": ("text", "pipe", None),
+    "od": ("length", REQUIRED, (0.01, 1.0)),
+    "id": ("length", REQUIRED, (0.0, 1.0)),
+    "length": ("length", None, (0.01, 20000.0)),
+    "joints": ("count", None, (1, 5000)),
+    "joint_length": ("length", None, (0.5, 20.0)),
+    "to_surface": ("bool", False, None),
+    "linear_mass": ("linear_mass", REQUIRED, (0.5, 2000.0)),
+    "youngs_modulus": ("pressure", STEEL_E, (1e9, 1e12)),
+    "density": ("density", STEEL_RHO, (1000.0, 20000.0)),
+}
+TOP_KEYS = {"name", "description", "survey", "bit_depth", "hole", "mud", "string", "oscillator", "drilling",
+            "numerics"}
+# Defaults that change the physics, and so are reported when used.
+REPORTED_DEFAULTS = {("oscillator", "length"), ("oscillator", "od"), ("oscillator", "id"),
+                     ("oscillator", "linear_mass")}
+
+
+@dataclass(frozen=True)
+class Hole:
+    bit_diameter: float  # m
+    casing_shoe: float  # m MD
+    friction_cased: float
+    friction_open: float
+
+
+@dataclass(frozen=True)
+class Mud:
+    density: float  # kg/m³
+    plastic_viscosity: float  # Pa·s
+    yield_point: float  # Pa
+    flow_rate: float  # m³/s
+
+
+@dataclass(frozen=True)
+class Drilling:
+    """Target WOB and the rock law ROP = C (WOB − WOB_th), C fixed by (wob_ref, rop_ref). N and m/s."""
+
+    wob: float
+    rop_ref: float
+    wob_ref: float
+    wob_threshold: float
+
+    @property
+    def c_rop(self) -> float:
+        """m/s per N of WOB above the threshold."""
+        return self.rop_ref / (self.wob_ref - self.wob_threshold)
+
+
+@dataclass(frozen=True)
+class Numerics:
+    element_length: float  # m
+    duration: float  # s
+    transient: float  # s
+    sample_interval: float  # s
+    time_step_safety: float
+    blocks: int
+    bit_model: str
+    contact_update: bool
+    damping: float | None  # N·s/m² (None: from the mud)
+
+
+@dataclass(frozen=True, eq=False)
+class Case:
+    """A validated job. All values SI. `document` is the normalised JSON document it came from."""
+
+    name: str
+    survey: Survey
+    bit_depth: float
+    hole: Hole
+    mud: Mud
+    string: tuple[Component, ...]
+    oscillator: Oscillator
+    drilling: Drilling
+    numerics: Numerics
+    document: dict
+    notes: tuple[str, ...] = ()
+
+    @property
+    def key(self) -> str:
+        """Content hash of the document: equal cases have equal keys (used for caching)."""
+        return hashlib.sha256(canonical_json(self.document).encode()).hexdigest()[:20]
+
+    def with_value(self, dotted_key: str, value) -> "Case":
+        """A new case with one value changed (dotted key, e.g. 'oscillator.frequency'; value SI or with units)."""
+        return parse_case(set_in_document(self.document, dotted_key, value))
+
+    def with_values(self, changes: dict) -> "Case":
+        """A new case with several values changed at once (dotted key -> value)."""
+        doc = self.document
+        for k, v in changes.items():
+            doc = set_in_document(doc, k, v)
+        return parse_case(doc)
+
+    def without(self, section: str) -> dict:
+        doc = copy.deepcopy(self.document)
+        doc.pop(section, None)
+        return doc
+
+
+def canonical_json(doc) -> str:
+    return json.dumps(doc, sort_keys=True, separators=(",", ":"))
+
+
+def _value(raw, dimension, key, bounds):
+    if dimension == "text":
+        if not isinstance(raw, str) or not raw.strip():
+            raise InputError(f"{key}: expected a non-empty text")
+        return raw
+    if dimension == "bool":
+        if isinstance(raw, str) and raw.lower() in ("true", "false"):
+            return raw.lower() == "true"
+        if not isinstance(raw, bool):
+            raise InputError(f"{key}: expected true or false, got {raw!r}")
+        return raw
+    if dimension.startswith("choice:"):
+        options = dimension.split(":", 1)[1].split(",")
+        if raw not in options:
+            raise InputError(f"{key}: {raw!r} is not one of {', '.join(options)}")
+        return raw
+    if dimension == "count":
+        number = to_si(raw, "dimensionless", key)
+        if number != int(number):
+            raise InputError(f"{key}: expected a whole number, got {raw!r}")
+        number = int(number)
+    else:
+        number = to_si(raw, dimension, key)
+    lo, hi = bounds if bounds else (None, None)
+    if lo is not None and number < lo:
+        raise InputError(f"{key}: {raw!r} is below the allowed minimum {lo:g} (SI)")
+    if hi is not None and number > hi:
+        raise InputError(f"{key}: {raw!r} is above the allowed maximum {hi:g} (SI)")
+    return number
+
+
+def _section(doc, name, schema, notes, prefix=None):
+    prefix = prefix or name
+    raw = doc.get(name) if isinstance(doc, dict) else None
+    if not isinstance(raw, dict):
+        raise InputError(f"{prefix}: missing section (expected an object with {', '.join(schema)})")
+    unknown = sorted(set(raw) - set(schema))
+    if unknown:
+        raise InputError(f"{prefix}.{unknown[0]}: unknown key (allowed: {', '.join(schema)})")
+    out = {}
+    for key, (dimension, default, bounds) in schema.items():
+        if key in raw and raw[key] is not None:
+            out[key] = _value(raw[key], dimension, f"{prefix}.{key}", bounds)
+        elif default is REQUIRED:
+            raise InputError(f"{prefix}.{key}: missing required key")
+        else:
+            out[key] = default
+            if (name, key) in REPORTED_DEFAULTS:
+                notes.append(f"{prefix}.{key} not given: using the default"
+                             + (f" {default:g} (SI)" if isinstance(default, float) else " (derived from the mud)"))
+    return out
+
+
+def _component(raw, i, notes):
+    label = f"string[{i}]"
+    if not isinstance(raw, dict):
+        raise InputError(f"{label}: expected an object")
+    unknown = sorted(set(raw) - set(COMPONENT_KEYS))
+    if unknown:
+        raise InputError(f"{label}.{unknown[0]}: unknown key (allowed: {', '.join(COMPONENT_KEYS)})")
+    vals = _section({"c": raw}, "c", COMPONENT_KEYS, notes, prefix=label)
+    has_length = vals["length"] is not None
+    has_joints = vals["joints"] is not None or vals["joint_length"] is not None
+    ways = sum([has_length, has_joints, bool(vals["to_surface"])])
+    if ways != 1:
+        raise InputError(f"{label}: give exactly one of length, joints + joint_length, or to_surface: true")
+    if has_joints:
+        if vals["joints"] is None or vals["joint_length"] is None:
+            raise InputError(f"{label}: joints and joint_length go together")
+        length = vals["joints"] * vals["joint_length"]
+    else:
+        length = vals["length"]
+    comp = Component(name=vals["name"], kind=vals["kind"], od=vals["od"], id=vals["id"],
+                     linear_mass=vals["linear_mass"], length=None if vals["to_surface"] else length,
+                     youngs_modulus=vals["youngs_modulus"], density=vals["density"], to_surface=vals["to_surface"])
+    warning = comp.mass_warning()
+    if warning:
+        notes.append(warning)
+    normal = {k: v for k, v in vals.items() if v is not None and not (k == "to_surface" and v is False)}
+    return comp, normal
+
+
+def _survey(raw, base_dir):
+    from engine.survey_io import read_survey  # local: the reader pulls in pandas
+
+    if not isinstance(raw, dict):
+        raise InputError("survey: expected {'file': path} or {'stations': [[md, inc, azi], ...]}")
+    unknown = sorted(set(raw) - {"file", "stations", "md_unit"})
+    if unknown:
+        raise InputError(f"survey.{unknown[0]}: unknown key (allowed: file, stations, md_unit)")
+    md_unit = raw.get("md_unit")
+    if md_unit not in (None, "m", "ft", "usft"):
+        raise InputError(f"survey.md_unit: {md_unit!r} is not m, ft or usft")
+    if ("file" in raw) == ("stations" in raw):
+        raise InputError("survey: give exactly one of 'file' or 'stations'")
+    if "file" in raw:
+        path = Path(raw["file"])
+        if not path.is_absolute():
+            path = Path(base_dir or ".") / path
+        if not path.exists():
+            raise InputError(f"survey.file: {str(path)!r} does not exist")
+        table = read_survey(path, md_unit=md_unit)
+        return Survey(table.md, table.inc, table.azi, notes=tuple(table.notes))
+    rows = raw["stations"]
+    if not isinstance(rows, list):
+        raise InputError("survey.stations: expected a list of [md, inc, azi] rows")
+    scale = {"ft": 0.3048, "usft": 1200 / 3937}.get(md_unit, 1.0)
+    data = np.empty((len(rows), 3))
+    for r, row in enumerate(rows):
+        if not isinstance(row, (list, tuple)) or len(row) != 3:
+            raise InputError(f"survey.stations row {r + 1}: expected [md, inc, azi]")
+        for c, (v, label) in enumerate(zip(row, ("md", "inc", "azi"))):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise InputError(f"survey.stations row {r + 1}: {label} {v!r} is not a finite number")
+            data[r, c] = v
+    return Survey(data[:, 0] * scale, data[:, 1], data[:, 2])
+
+
+def parse_case(doc: dict, base_dir: str | Path | None = None) -> Case:
+    """Validate a case document and convert it to SI values. Raises InputError naming the key."""
+    if not isinstance(doc, dict):
+        raise InputError("case: expected a JSON object")
+    unknown = sorted(set(doc) - TOP_KEYS)
+    if unknown:
+        raise InputError(f"{unknown[0]}: unknown key (allowed: {', '.join(sorted(TOP_KEYS))})")
+    for key in ("name", "survey", "bit_depth", "hole", "mud", "string", "oscillator", "drilling"):
+        if key not in doc:
+            raise InputError(f"{key}: missing required key")
+    notes: list[str] = []
+    name = _value(doc["name"], "text", "name", None)
+    survey = _survey(doc["survey"], base_dir)
+    bit_depth = _value(doc["bit_depth"], "length", "bit_depth", (1.0, 20000.0))
+    hole = _section(doc, "hole", SCHEMA["hole"], notes)
+    mud = _section(doc, "mud", SCHEMA["mud"], notes)
+    osc = _section(doc, "oscillator", SCHEMA["oscillator"], notes)
+    drilling = _section(doc, "drilling", SCHEMA["drilling"], notes)
+    numerics = _section({"numerics": doc.get("numerics", {})}, "numerics", SCHEMA["numerics"], notes)
+    if not isinstance(doc["string"], list) or not doc["string"]:
+        raise InputError("string: expected a non-empty list of components from the bit up")
+    parsed = [_component(c, i, notes) for i, c in enumerate(doc["string"])]
+    if drilling["wob_ref"] <= drilling["wob_threshold"]:
+        raise InputError("drilling.wob_ref: must be above drilling.wob_threshold")
+    if numerics["transient"] >= numerics["duration"]:
+        raise InputError("numerics.transient: must be shorter than numerics.duration")
+    if hole["casing_shoe"] > bit_depth:
+        raise InputError("hole.casing_shoe: is below the bit depth")
+    if osc["id"] >= osc["od"]:
+        raise InputError("oscillator.id: must be less than oscillator.od")
+    if numerics["damping"] is None:
+        notes.append("numerics.damping not given: derived from the mud's plastic viscosity (annular Couette drag)")
+    document = {
+        "name": name,
+        "survey": {"stations": np.column_stack([survey.md, survey.inc, survey.azi]).tolist()},
+        "bit_depth": bit_depth, "hole": hole, "mud": mud, "string": [p[1] for p in parsed],
+        "oscillator": osc, "drilling": drilling, "numerics": numerics,
+    }
+    if "description" in doc:
+        document["description"] = str(doc["description"])
+    return Case(name=name, survey=survey, bit_depth=bit_depth, hole=Hole(**hole), mud=Mud(**mud),
+                string=tuple(p[0] for p in parsed), oscillator=Oscillator(**osc), drilling=Drilling(**drilling),
+                numerics=Numerics(**numerics), document=document, notes=tuple(list(survey.notes) + notes))
+
+
+def load_case(path: str | Path) -> Case:
+    """Read and validate a case file; a survey file is resolved relative to the case file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InputError(f"case file {str(path)!r}: {exc.strerror or exc}") from None
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"case file {path.name}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") \
+            from None
+    return parse_case(doc, base_dir=path.parent)
+
+
+def save_case(case: Case, path: str | Path) -> None:
+    """Write the normalised case document (SI numbers, survey inline) as JSON."""
+    Path(path).write_text(json.dumps(case.document, indent=2) + "\n")
+
+
+def set_in_document(doc: dict, dotted_key: str, value) -> dict:
+    """Copy of `doc` with `dotted_key` (e.g. 'drilling.wob' or 'string.2.length') set to `value`."""
+    doc = copy.deepcopy(doc)
+    parts = dotted_key.split(".")
+    node = doc
+    for j, part in enumerate(parts[:-1]):
+        if isinstance(node, list):
+            if not part.isdigit() or int(part) >= len(node):
+                raise InputError(f"{dotted_key}: {'.'.join(parts[:j + 1])} is not an index of the list")
+            node = node[int(part)]
+        elif isinstance(node, dict) and part in node and isinstance(node[part], (dict, list)):
+            node = node[part]
+        else:
+            raise InputError(f"{dotted_key}: unknown key {'.'.join(parts[:j + 1])!r}")
+    last = parts[-1]
+    if isinstance(node, list) or not isinstance(node, dict):
+        raise InputError(f"{dotted_key}: not a settable key")
+    allowed = COMPONENT_KEYS if parts[0] == "string" else SCHEMA.get(parts[0], {"bit_depth": None, "name": None})
+    if last not in allowed and not (len(parts) == 1 and last in ("bit_depth", "name")):
+        raise InputError(f"{dotted_key}: unknown key")
+    if parts[0] == "string" and last in ("length", "joints", "joint_length", "to_surface"):
+        for k in ("length", "joints", "joint_length", "to_surface"):
+            node.pop(k, None)
+    node[last] = value
+    return doc
+
+
+def numeric_keys(case: Case) -> list[str]:
+    """Dotted keys that take a number (what `sweep --param` accepts)."""
+    keys = ["bit_depth"]
+    for section, fields in SCHEMA.items():
+        keys += [f"{section}.{k}" for k, (dim, _, _) in fields.items()
+                 if not dim.startswith("choice") and dim not in ("bool", "text")]
+    for i, comp in enumerate(case.document["string"]):
+        keys += [f"string.{i}.{k}" for k in ("od", "id", "length", "linear_mass", "youngs_modulus", "joints")
+                 if k in comp or k in ("od", "id", "linear_mass")]
+    return keys
+
+
+def dimension_of(dotted_key: str) -> str:
+    parts = dotted_key.split(".")
+    if parts[0] == "bit_depth":
+        return "length"
+    if parts[0] == "string":
+        return COMPONENT_KEYS[parts[-1]][0]
+    return SCHEMA[parts[0]][parts[-1]][0]

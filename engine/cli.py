@@ -1,0 +1,281 @@
+"""`detf` command line: simulate, sweep and td over a case file.
+
+Exit codes: 0 ok, 2 bad input (one line on stderr, no traceback), 1 internal error.
+Output is SI (N, m, s, m/s) unless --units field (klbf, ft, ft/h, lbf/ft).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+import numpy as np
+
+from engine.errors import InputError
+from engine.units import convert, to_si
+
+# Output quantities: name -> dimension; unit per system.
+OUTPUT_UNITS = {
+    "si": {"force": "N", "length": "m", "speed": "m/s", "force_per_length": "N/m", "torque": "N*m",
+           "frequency": "Hz", "stiffness": "N/m", "time": "s", "dimensionless": ""},
+    "field": {"force": "klbf", "length": "ft", "speed": "ft/h", "force_per_length": "lbf/ft", "torque": "ft*lbf",
+              "frequency": "Hz", "stiffness": "lbf/in", "time": "s", "dimensionless": ""},
+}
+
+
+class Output:
+    """Converts SI values for printing and names each key with its unit."""
+
+    def __init__(self, system: str):
+        self.system = system
+        self.units = OUTPUT_UNITS[system]
+
+    def unit(self, dimension: str) -> str:
+        return self.units.get(dimension, "")
+
+    def name(self, base: str, dimension: str) -> str:
+        unit = self.unit(dimension)
+        return base if not unit else f"{base}_{unit.replace('/', '_per_').replace('*', '_')}"
+
+    def value(self, x, dimension: str):
+        unit = self.unit(dimension)
+        if dimension == "torque":
+            return float(x) if self.system == "si" else float(x) / 1.3558179483314004
+        if not unit or dimension in ("dimensionless", "frequency", "time"):
+            return float(x)
+        return convert(float(x), dimension, unit)
+
+    def array(self, x: np.ndarray, dimension: str) -> np.ndarray:
+        unit = self.unit(dimension)
+        if not unit or dimension in ("dimensionless", "frequency", "time"):
+            return np.asarray(x)
+        return np.asarray(x) * convert(1.0, dimension, unit)
+
+
+def parse_set(pairs):
+    changes = {}
+    for item in pairs or ():
+        if "=" not in item:
+            raise InputError(f"--set {item!r}: expected KEY=VALUE, e.g. oscillator.frequency=18Hz")
+        key, value = item.split("=", 1)
+        changes[key.strip()] = _number_or_text(value.strip())
+    return changes
+
+
+def _number_or_text(text):
+    try:
+        return float(text)
+    except ValueError:
+        if text.lower() in ("true", "false"):
+            return text.lower() == "true"
+        return text
+
+
+def parse_values(text: str, dimension: str, key: str) -> list[float]:
+    """'START:STOP:STEP' (inclusive of STOP) or 'v1,v2,...'; each with units or bare SI."""
+    if ":" in text:
+        parts = text.split(":")
+        if len(parts) != 3:
+            raise InputError(f"--values {text!r}: expected START:STOP:STEP or v1,v2,...")
+        start, stop, step = (to_si(_number_or_text(p), dimension, f"--values {key}") for p in parts)
+        if step <= 0 or stop < start:
+            raise InputError(f"--values {text!r}: need STEP > 0 and STOP >= START")
+        n = int(math.floor((stop - start) / step + 1e-9)) + 1
+        if n > 2000:
+            raise InputError(f"--values {text!r}: {n} values is too many (at most 2000)")
+        return [start + i * step for i in range(n)]
+    items = [p.strip() for p in text.split(",") if p.strip()]
+    if not items:
+        raise InputError(f"--values {text!r}: no values")
+    return [to_si(_number_or_text(p), dimension, f"--values {key}") for p in items]
+
+
+def load(args):
+    from engine.case import load_case
+
+    case = load_case(args.case)
+    changes = parse_set(args.set)
+    return case.with_values(changes) if changes else case
+
+
+def progress_printer(label):
+    def show(fraction):
+        print(f"\r{label}: {fraction * 100:5.1f} %", end="", file=sys.stderr, flush=True)
+    return show
+
+
+def cmd_simulate(args, out: Output):
+    from engine import study
+
+    case = load(args)
+    for n in case.notes:
+        print(f"note: {n}", file=sys.stderr)
+    baseline = study.simulate(case, with_tool=False, progress=progress_printer("baseline (no tool)"))
+    print(file=sys.stderr)
+    summary = {"case": case.name, "units": out.system,
+               out.name("mean_wob_without_tool", "force"): out.value(baseline.mean_wob, "force"),
+               out.name("mean_wob_without_tool_err", "force"): out.value(baseline.mean_wob_err, "force"),
+               out.name("hookload", "force"): out.value(baseline.hookload, "force"),
+               out.name("rop_without_tool", "speed"): out.value(baseline.rop, "speed")}
+    frame = {"time_s": baseline.time, out.name("wob_without_tool", "force"): out.array(baseline.wob, "force"),
+             out.name("hookload_without_tool", "force"): out.array(np.full_like(baseline.wob, baseline.hookload), "force")}
+    if not args.no_tool:
+        tool = study.simulate(case, with_tool=True, progress=progress_printer("with the oscillator"))
+        print(file=sys.stderr)
+        d = study.Detf(tool=tool, baseline=baseline)
+        summary.update({
+            out.name("mean_wob_with_tool", "force"): out.value(tool.mean_wob, "force"),
+            out.name("mean_wob_with_tool_err", "force"): out.value(tool.mean_wob_err, "force"),
+            out.name("detf", "force"): out.value(d.value, "force"),
+            out.name("detf_err", "force"): out.value(d.error, "force"),
+            out.name("hookload_with_tool", "force"): out.value(tool.hookload, "force"),
+            out.name("rop_with_tool", "speed"): out.value(tool.rop, "speed"),
+            out.name("distance_from_bit", "length"): out.value(case.oscillator.distance_from_bit, "length"),
+        })
+        frame[out.name("wob_with_tool", "force")] = out.array(tool.wob, "force")
+        frame[out.name("hookload_with_tool", "force")] = out.array(np.full_like(tool.wob, tool.hookload), "force")
+    summary["notes"] = list(dict.fromkeys(case.notes + baseline.notes))
+    if args.out:
+        import pandas as pd
+
+        pd.DataFrame(frame).to_csv(args.out, index=False)
+        summary["out"] = args.out
+    return summary
+
+
+def cmd_sweep(args, out: Output):
+    import pandas as pd
+
+    from engine import study
+    from engine.case import dimension_of, numeric_keys
+
+    case = load(args)
+    keys = numeric_keys(case)
+    if args.param not in keys:
+        raise InputError(f"--param {args.param!r}: not a numeric key of the case (try one of: "
+                         f"{', '.join(k for k in keys if not k.startswith('string.'))})")
+    dim = dimension_of(args.param)
+    values = parse_values(args.values, dim, args.param)
+    series = None
+    if args.series:
+        if "=" not in args.series:
+            raise InputError(f"--series {args.series!r}: expected KEY=v1,v2")
+        skey, svals = args.series.split("=", 1)
+        if skey not in keys:
+            raise InputError(f"--series {skey!r}: not a numeric key of the case")
+        series = (skey, parse_values(svals, dimension_of(skey), skey))
+    for n in case.notes:
+        print(f"note: {n}", file=sys.stderr)
+
+    def show(done, total, what):
+        print(f"run {done}/{total} ({what})", file=sys.stderr, flush=True)
+
+    result = study.sweep(case, args.param, values, series=series, workers=args.workers, progress=show)
+    t = result.table
+    pdim = dim if dim in OUTPUT_UNITS["si"] else "dimensionless"
+    rows = pd.DataFrame({out.name(args.param, pdim): out.array(t["value"], pdim)})
+    if series is not None:
+        sdim = dimension_of(series[0])
+        sdim = sdim if sdim in OUTPUT_UNITS["si"] else "dimensionless"
+        rows.insert(0, out.name(series[0], sdim), out.array(t["series"], sdim))
+    for col, base, d in (("detf_N", "detf", "force"), ("detf_err_N", "detf_err", "force"),
+                         ("wob_tool_N", "mean_wob_with_tool", "force"),
+                         ("wob_baseline_N", "mean_wob_without_tool", "force"),
+                         ("rop_tool_m_s", "rop_with_tool", "speed"), ("rop_baseline_m_s", "rop_without_tool", "speed")):
+        rows[out.name(base, d)] = out.array(t[col], d)
+    summary = {"case": case.name, "units": out.system, "param": args.param,
+               "series": None if series is None else series[0], "rows": rows.to_dict(orient="records")}
+    if result.overlay is not None:
+        o = result.overlay
+        summary["quarter_wave"] = {
+            out.name("wave_speed", "speed" if out.system == "si" else "dimensionless"):
+                o["wave_speed_m_s"] if out.system == "si" else o["wave_speed_m_s"] / 0.3048,
+            out.name("wavelength", "length"): out.value(o["wavelength_m"], "length"),
+            "frequency_Hz": o["frequency_hz"],
+            out.name("peaks", "length"): [out.value(x, "length") for x in o["peaks_m"]],
+            out.name("dips", "length"): [out.value(x, "length") for x in o["dips_m"]],
+        }
+        r = result.recommendation
+        summary["recommendation"] = {out.name("distance_from_bit", "length"): out.value(r["distance_m"], "length"),
+                                     out.name("detf", "force"): out.value(r["detf_N"], "force"),
+                                     out.name("detf_err", "force"): out.value(r["detf_err_N"], "force"),
+                                     "reason": r["reason"]}
+    summary["notes"] = list(dict.fromkeys(case.notes + result.notes))
+    if args.out:
+        rows.to_csv(args.out, index=False)
+        summary["out"] = args.out
+    return summary
+
+
+def cmd_td(args, out: Output):
+    import pandas as pd
+
+    from engine import study
+
+    case = load(args)
+    wob = None if args.wob is None else to_si(_number_or_text(args.wob), "force", "--wob")
+    if wob is None:
+        wob = case.drilling.wob if args.mode == "slackoff" else 0.0
+    td = study.torque_drag(case, args.mode, wob=wob)
+    summary = {"case": case.name, "units": out.system, "mode": args.mode,
+               out.name("wob", "force"): out.value(wob, "force"),
+               out.name("hookload", "force"): out.value(td.hookload, "force"),
+               out.name("surface_torque", "torque"): out.value(td.torque, "torque"),
+               out.name("max_contact", "force_per_length"): out.value(float(td.contact.max()), "force_per_length"),
+               out.name("min_tension", "force"): out.value(float(td.tension.min()), "force"),
+               "notes": list(case.notes)}
+    if args.out:
+        pd.DataFrame({out.name("md", "length"): out.array(td.md, "length"),
+                      out.name("tension", "force"): out.array(td.tension, "force"),
+                      out.name("contact", "force_per_length"): out.array(td.contact, "force_per_length"),
+                      "inclination_deg": np.degrees(td.inc)}).to_csv(args.out, index=False)
+        summary["out"] = args.out
+    return summary
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="detf", description="Hydraulic-oscillator placement by transient "
+                                "slide-drilling simulation (DETF = mean WOB with tool - without).")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def common(sp):
+        sp.add_argument("case", help="case file (JSON)")
+        sp.add_argument("--set", action="append", metavar="KEY=VALUE",
+                        help="change a case value, e.g. oscillator.frequency=18Hz (repeatable)")
+        sp.add_argument("--units", choices=("si", "field"), default="si", help="output units (default SI)")
+        sp.add_argument("--out", help="write the data as CSV to this file")
+
+    s = sub.add_parser("simulate", help="WOB time series with and without the tool, and the DETF")
+    common(s)
+    s.add_argument("--no-tool", action="store_true", help="only the baseline run, without the oscillator")
+    w = sub.add_parser("sweep", help="DETF against one parameter (placement, frequency, ...)")
+    common(w)
+    w.add_argument("--param", required=True, help="dotted numeric key, e.g. oscillator.distance_from_bit")
+    w.add_argument("--values", required=True, help="START:STOP:STEP (inclusive) or v1,v2,... (units allowed)")
+    w.add_argument("--series", help="KEY=v1,v2: one curve per value of a second parameter")
+    w.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
+    t = sub.add_parser("td", help="static soft-string torque & drag profile")
+    common(t)
+    t.add_argument("--mode", choices=("slackoff", "pickup", "rotating"), default="slackoff")
+    t.add_argument("--wob", help="bit force (default: the case's WOB for slack-off, 0 otherwise)")
+    return p
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    out = Output(args.units)
+    try:
+        summary = {"simulate": cmd_simulate, "sweep": cmd_sweep, "td": cmd_td}[args.command](args, out)
+    except InputError as exc:
+        print(f"detf: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("detf: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # an internal error: say so plainly, exit 1
+        print(f"detf: internal error: {exc.__class__.__name__}: {exc}", file=sys.stderr)
+        return 1
+    json.dump(summary, sys.stdout, indent=2, default=float)
+    print()
+    return 0

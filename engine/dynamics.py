@@ -1,0 +1,175 @@
+"""Compiled kernels of the axial slide-drilling simulation, and a plain NumPy twin of one step.
+
+The string is a chain of lumped masses (nodes 0 = surface ... N = bit) joined by springs. Sign convention:
+displacement u and velocity v positive *down the hole*; element tension positive in tension.
+
+Time stepping is leapfrog (velocity Verlet with velocities at half steps): v^{n+½} from the forces at u^n,
+then u^{n+1} = u^n + Δt v^{n+½}. Coulomb friction and the bit's rock law are applied *implicitly* in the
+velocity update, which is what makes them exact (no regularisation):
+
+* friction: the trial velocity without friction is v*; the friction impulse can remove at most
+  J/m = μ w_c ℓ Δt / m from it. If |v*| ≤ J/m the node sticks (v = 0), else J/m is taken off against v*.
+  (A tanh or viscous law instead lets a node creep under any static load.)
+* viscous mud drag c·ℓ is implicit too: v_new = (m v* − J sgn v*) / (m + c ℓ Δt).
+* bit: ROP = C (WOB − WOB_th) when drilling, 0 ≤ WOB ≤ WOB_th when it holds still, WOB = 0 off bottom.
+  1/C is a very stiff dashpot (~3e7 N·s/m), so it is solved with the velocity, never explicitly.
+
+State vector `state` (float64[4]): time (s), on_bottom (1.0/0.0), hole bottom displacement (m), spare.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from engine.jit import jit
+
+STATE_TIME, STATE_ON_BOTTOM, STATE_HOLE_BOTTOM = 0, 1, 2
+
+
+@jit
+def bit_update(v_trial, m, dt, fric, damp_c, wob_th, inv_c_rop, on_bottom, fixed_bit):
+    """New bit velocity (m/s, + down), bit reaction WOB (N, ≥ 0 unless fixed) and on-bottom flag.
+
+    v_trial is the bit node's velocity after all forces except friction and the bit reaction.
+    Solves m (v − v_old) = Δt (F − c v − J sgn v − R(v)) with the set-valued rock law, case by case.
+    """
+    p = m * v_trial  # trial momentum, without friction or bit reaction
+    if fixed_bit:
+        # A fixed end: the reaction is whatever holds the bit still (may be tensile).
+        return 0.0, p / dt, 1.0
+    if on_bottom > 0.5:
+        # Drilling: v > 0 with R = WOB_th + v / C (friction acts up).
+        v_down = (p - dt * (wob_th + fric)) / (m + damp_c * dt + dt * inv_c_rop)
+        if v_down > 0.0:
+            return v_down, wob_th + v_down * inv_c_rop, 1.0
+        # Lifting off: v < 0 with R = 0 (friction acts down).
+        v_up = (p + dt * fric) / (m + damp_c * dt)
+        if v_up < 0.0:
+            return v_up, 0.0, 0.0
+        # Held still: the bit takes what it can up to the threshold, friction the rest (|rest| ≤ J).
+        r = p / dt
+        if r < 0.0:
+            r = 0.0
+        elif r > wob_th:
+            r = wob_th
+        return 0.0, r, 1.0
+    # Off bottom: a free node with friction.
+    a = abs(p) - dt * fric
+    if a <= 0.0:
+        return 0.0, 0.0, 0.0
+    return math.copysign(a, p) / (m + damp_c * dt), 0.0, 0.0
+
+
+@jit
+def advance(u, v, k, dt_over_m, stick, damp, load, mass, osc_node, osc_pair_node, osc_amp, osc_omega,
+            bit_fric, bit_damp_c, wob_th, inv_c_rop, fixed_bit, contact_a, contact_b, contact_c, fric_coef,
+            update_contact, dt, n_samples, steps_per_sample, state, out_wob, out_vbit, out_vtop, out_start):
+    """Advance `n_samples * steps_per_sample` steps in place; write per-sample means from out_start.
+
+    Arrays (N+1 nodes unless stated): u, v (m, m/s); k (N elements, N/m); dt_over_m (s/kg); stick (m/s,
+    friction impulse / mass); damp (m/(m + cℓΔt)); load (N, gravity along hole, hookload on node 0);
+    mass (kg). Oscillator: force osc_amp·sin(osc_omega·t) (N) on osc_node, minus the same on
+    osc_pair_node (pump-open model) unless it is −1. contact_* / fric_coef: per-node coefficients of
+    w_c² = a T² + b T + c and μℓΔt/m, used only when update_contact is true.
+    Outputs: mean WOB (N), mean bit and surface velocity (m/s) per sample.
+    """
+    n = u.shape[0] - 1
+    t = state[STATE_TIME]
+    on_bottom = state[STATE_ON_BOTTOM]
+    hole_bottom = state[STATE_HOLE_BOTTOM]
+    for js in range(n_samples):
+        acc_wob = 0.0
+        acc_vbit = 0.0
+        acc_vtop = 0.0
+        for _ in range(steps_per_sample):
+            f_osc = osc_amp * math.sin(osc_omega * t)
+            t_prev = 0.0  # no element above the surface node
+            for i in range(n):
+                ui = u[i]
+                tension = k[i] * (u[i + 1] - ui)
+                force = tension - t_prev + load[i]
+                if i == osc_node:
+                    force += f_osc
+                elif i == osc_pair_node:
+                    force -= f_osc
+                vt = v[i] + dt_over_m[i] * force
+                if update_contact:
+                    # Contact from the instantaneous tension (mean of the two elements at the node).
+                    tn = 0.5 * (tension + t_prev)
+                    wc2 = contact_a[i] * tn * tn + contact_b[i] * tn + contact_c[i]
+                    jm = fric_coef[i] * math.sqrt(wc2 if wc2 > 0.0 else 0.0)
+                else:
+                    jm = stick[i]
+                t_prev = tension
+                # Stick test: friction can stop the node within this step -> it sticks.
+                a = abs(vt) - jm
+                if a <= 0.0:
+                    vn = 0.0
+                else:
+                    vn = math.copysign(a, vt) * damp[i]
+                v[i] = vn
+                u[i] = ui + dt * vn
+            # Bit node: spring above, gravity, then friction and rock law solved together.
+            vt = v[n] + dt_over_m[n] * (load[n] - t_prev + (f_osc if osc_node == n else 0.0))
+            vb, wob, on_bottom = bit_update(vt, mass[n], dt, bit_fric, bit_damp_c, wob_th, inv_c_rop, on_bottom,
+                                            fixed_bit)
+            ub = u[n] + dt * vb
+            if on_bottom < 0.5 and ub >= hole_bottom and not fixed_bit:
+                # The bit comes back to the hole bottom: a plastic impact, drilling resumes next step.
+                ub = hole_bottom
+                vb = 0.0
+                on_bottom = 1.0
+            if on_bottom > 0.5 and ub > hole_bottom:
+                hole_bottom = ub
+            u[n] = ub
+            v[n] = vb
+            acc_wob += wob
+            acc_vbit += vb
+            acc_vtop += v[0]
+            t += dt
+        out_wob[out_start + js] = acc_wob / steps_per_sample
+        out_vbit[out_start + js] = acc_vbit / steps_per_sample
+        out_vtop[out_start + js] = acc_vtop / steps_per_sample
+    state[STATE_TIME] = t
+    state[STATE_ON_BOTTOM] = on_bottom
+    state[STATE_HOLE_BOTTOM] = hole_bottom
+
+
+def step_reference(u, v, state, m):
+    """One time step in plain NumPy (the readable twin of `advance`); returns (u, v, state, wob).
+
+    `m` is a `engine.model.Model`. Used by the tests to check the compiled kernel.
+    """
+    u, v, state = u.copy(), v.copy(), state.copy()
+    t = state[STATE_TIME]
+    n = len(u) - 1
+    tension = m.k * (u[1:] - u[:-1])
+    force = m.load.copy()
+    force[:-1] += tension
+    force[1:] -= tension
+    f_osc = m.osc_amp * np.sin(m.osc_omega * t)
+    if m.osc_node >= 0:
+        force[m.osc_node] += f_osc  # (on the bit node too, when the tool sits at the bit)
+    if m.osc_pair_node >= 0:
+        force[m.osc_pair_node] -= f_osc
+    vt = v + m.dt_over_m * force
+    if m.update_contact:
+        t_node = 0.5 * (np.concatenate([[0.0], tension]) + np.concatenate([tension, [0.0]]))
+        jm = m.fric_coef * np.sqrt(np.maximum(m.contact_a * t_node**2 + m.contact_b * t_node + m.contact_c, 0.0))
+    else:
+        jm = m.stick
+    vn = np.where(np.abs(vt) <= jm, 0.0, np.sign(vt) * (np.abs(vt) - jm) * m.damp)
+    vb, wob, on_bottom = bit_update.py_func(vt[n], m.mass[n], m.dt, m.bit_fric, m.bit_damp_c, m.wob_th,
+                                            m.inv_c_rop, state[STATE_ON_BOTTOM], m.fixed_bit)
+    vn[n] = vb
+    u_new = u + m.dt * vn
+    hole_bottom = state[STATE_HOLE_BOTTOM]
+    if on_bottom < 0.5 and u_new[n] >= hole_bottom and not m.fixed_bit:
+        u_new[n], vn[n], on_bottom = hole_bottom, 0.0, 1.0
+    if on_bottom > 0.5 and u_new[n] > hole_bottom:
+        hole_bottom = u_new[n]
+    state[STATE_TIME] = t + m.dt
+    state[STATE_ON_BOTTOM] = on_bottom
+    state[STATE_HOLE_BOTTOM] = hole_bottom
+    return u_new, vn, state, wob

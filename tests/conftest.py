@@ -1,0 +1,70 @@
+"""Shared test set-up: reference data paths, seeded randomness, floating-point traps, small cases."""
+from __future__ import annotations
+
+import copy
+import random
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from engine.case import load_case, parse_case
+
+HERE = Path(__file__).resolve().parent
+DATA = HERE / "data"
+REPO = HERE.parent
+STUDY_CASE = REPO / "data" / "cases" / "study.json"
+
+
+@pytest.fixture(autouse=True)
+def _seed_and_trap():
+    """Every test starts from the same random state, and NumPy raises on overflow/invalid/divide."""
+    random.seed(1234)
+    np.random.seed(1234)
+    with np.errstate(all="raise", under="ignore"):
+        yield
+
+
+@pytest.fixture(scope="session")
+def study_case():
+    """The shipped study case (data/cases/study.json), parsed once."""
+    return load_case(STUDY_CASE)
+
+
+def straight_well_document(depth=1000.0, mu=0.0, fixed_bit=True, damping=0.0, **numerics):
+    """A vertical well with one uniform pipe from bit to surface: the textbook bar.
+
+    5 in drill pipe (EA and linear mass of the library part), frictionless by default, no mud drag,
+    tool as light as the pipe so that it does not reflect the wave.
+    """
+    num = {"element_length": 2.0, "duration": 5.0, "transient": 1.0, "sample_interval": 0.001,
+           "bit_model": "fixed" if fixed_bit else "rock", "damping": damping}
+    num.update(numerics)
+    return {
+        "name": "straight bar",
+        "survey": {"stations": [[0, 0, 0], [depth, 0, 0]]},
+        "bit_depth": depth,
+        "hole": {"bit_diameter": 0.2159, "casing_shoe": 0.0, "friction_cased": mu, "friction_open": mu},
+        "mud": {"density": 1000.0, "plastic_viscosity": 0.0, "yield_point": 0.0, "flow_rate": 0.0},
+        "string": [{"name": "5in DP", "od": "5 in", "id": "4.276 in", "to_surface": True, "linear_mass": 35.0}],
+        "oscillator": {"distance_from_bit": 500.0, "force_amplitude": 1000.0, "frequency": 10.0,
+                       "shock_tool_stiffness": 1e9, "length": 2.0, "od": "5 in", "id": "4.276 in",
+                       "linear_mass": 35.0},
+        "drilling": {"wob": 50e3, "rop_ref": 6.5 / 3600, "wob_ref": 65e3, "wob_threshold": 5e3},
+        "numerics": num,
+    }
+
+
+def straight_case(**kw):
+    return parse_case(straight_well_document(**kw))
+
+
+def short(case, duration=12.0, transient=4.0, **more):
+    """The same case with a shorter run (tests that compare runs, not absolute settling)."""
+    changes = {"numerics.duration": duration, "numerics.transient": transient}
+    changes.update(more)
+    return case.with_values(changes)
+
+
+def deep(doc):
+    return copy.deepcopy(doc)

@@ -1,0 +1,197 @@
+"""Rungs 3–4 of the validation ladder: the axial kernel against exact answers, and its NumPy twin.
+
+The bar: a vertical 1000 m string of 5 in drill pipe (tests/conftest.py), frictionless, undamped, bit fixed,
+constant hookload on top — a fixed–free bar for perturbations. Its wave speed is c = sqrt(EA/m).
+"""
+import math
+
+import numpy as np
+import pytest
+
+from engine import dynamics, study
+from engine.model import assemble
+
+from conftest import short, straight_case
+
+
+def kernel_args(m):
+    return (m.k, m.dt_over_m, m.stick, m.damp, m.load, m.mass, m.osc_node, m.osc_pair_node, m.osc_amp,
+            m.osc_omega, m.bit_fric, m.bit_damp_c, m.wob_th, m.inv_c_rop, m.fixed_bit, m.contact_a, m.contact_b,
+            m.contact_c, m.fric_coef, m.update_contact, m.dt)
+
+
+def run_kernel(m, u, v, state, n_samples, steps_per_sample=1):
+    out = [np.empty(n_samples) for _ in range(3)]
+    dynamics.advance(u, v, *kernel_args(m), n_samples, steps_per_sample, state, *out, 0)
+    for o in out:
+        assert np.all(np.isfinite(o))
+    return out
+
+
+def initial_state(m):
+    return m.u0.copy(), np.zeros_like(m.u0), np.array([0.0, 1.0, m.u0[-1], 0.0])
+
+
+def wave_speed(case):
+    c = case.string[0]
+    return math.sqrt(c.axial_stiffness / c.linear_mass)
+
+
+@pytest.mark.parametrize("variant", ["study", "pump_open", "contact_update", "fixed_bit"])
+def test_kernel_matches_numpy_reference_step(study_case, variant):
+    """The compiled kernel and the readable NumPy step give the same u, v and WOB after 300 steps of the study
+    case with the oscillator running (stick-slip, rock law and all), to 1e-9 relative: both do the same
+    arithmetic; only operation order may differ."""
+    changes = {"pump_open": {"oscillator.force_model": "pump_open"},
+               "contact_update": {"numerics.contact_update": True},
+               "fixed_bit": {"numerics.bit_model": "fixed"}}.get(variant, {})
+    case = study_case.with_values(changes) if changes else study_case
+    m = study.build_model(case, with_tool=True)
+    u, v, state = initial_state(m)
+    ur, vr, sr = u.copy(), v.copy(), state.copy()
+    wob_k = run_kernel(m, u, v, state, 300)[0]
+    wob_r = []
+    for _ in range(300):
+        ur, vr, sr, w = dynamics.step_reference(ur, vr, sr, m)
+        wob_r.append(w)
+    scale = np.max(np.abs(ur - m.u0)) + 1e-12
+    assert np.max(np.abs(u - ur)) <= 1e-9 * scale
+    assert np.max(np.abs(v - vr)) <= 1e-9 * (np.max(np.abs(vr)) + 1e-12)
+    np.testing.assert_allclose(wob_k, wob_r, rtol=1e-9, atol=1e-6)
+    assert np.max(np.abs(vr)) > 0  # the test exercised motion, not a string at rest
+
+
+def test_wave_arrives_at_d_over_c():
+    """A pulser 500 m above a fixed bit starts at t = 0: the bit force stays at its static value until the
+    wave has travelled 500 m, then changes. Arrival (first change > 1 % of the amplitude) at d/c within 2 %
+    (the front's threshold crossing lags by ~0.01/ω; the lumped chain's precursor ahead of the front stays
+    below 1e-4 of the amplitude before 0.9 d/c)."""
+    case = straight_case()
+    m = study.build_model(case, with_tool=True)
+    u, v, state = initial_state(m)
+    wob, _, _ = run_kernel(m, u, v, state, int(0.3 / m.dt))
+    t = (np.arange(len(wob)) + 1) * m.dt
+    moved = np.flatnonzero(np.abs(wob - m.wob) > 0.01 * case.oscillator.force_amplitude)
+    d = m.md[-1] - m.md[m.osc_node]
+    expected = d / wave_speed(case)
+    assert t[moved[0]] == pytest.approx(expected, rel=0.02)
+    # Ahead of the front only the lumped chain's dispersive precursor, far below the 1 % threshold.
+    assert np.all(np.abs(wob[t < 0.9 * expected] - m.wob) < 1e-4 * case.oscillator.force_amplitude)
+
+
+def test_fixed_free_natural_frequencies():
+    """Released from a uniform pre-stretch, the fixed–free bar rings at f_n = (2n − 1) c / 4L. The surface
+    velocity's spectrum over 40 s peaks at the first three within 0.5 % (peak located by parabolic
+    interpolation; the lumped chain's dispersion error at 2 m elements is < 1e-4 for these modes)."""
+    case = straight_case()
+    m = study.build_model(case, with_tool=False)
+    u, v, state = initial_state(m)
+    u += 1e-3 * (m.md / m.md[-1])  # an extra uniform strain, fixed at the bit
+    u -= u[-1] - m.u0[-1]
+    n = int(40.0 / 0.002)
+    steps = max(1, round(0.002 / m.dt))
+    _, _, vtop = run_kernel(m, u, v, state, n, steps)
+    spec = np.abs(np.fft.rfft(vtop * np.hanning(n)))
+    freqs = np.fft.rfftfreq(n, steps * m.dt)
+    L, c = m.md[-1], wave_speed(case)
+    for mode in (1, 2, 3):
+        f_exact = (2 * mode - 1) * c / (4 * L)
+        band = (freqs > f_exact * 0.8) & (freqs < f_exact * 1.2)
+        j = np.flatnonzero(band)[np.argmax(spec[band])]
+        y0, y1, y2 = np.log(spec[j - 1:j + 2])
+        f_peak = freqs[j] + 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2) * (freqs[1] - freqs[0])
+        assert f_peak == pytest.approx(f_exact, rel=0.005)
+
+
+def test_energy_is_conserved_without_friction_and_damping():
+    """Undamped, frictionless, bit fixed, constant loads: leapfrog conserves E = ½ Σ m v⁻v⁺ + ½ Σ k Δu² − Σ f u
+    (velocities at the half steps either side) to round-off — checked over 20 000 steps of a ringing bar with
+    the pulser silent, drift < 1e-7 of the oscillation energy."""
+    case = straight_case(damping=0.0).with_values({"oscillator.force_amplitude": 0.0})
+    m = study.build_model(case, with_tool=True)
+    u, v, state = initial_state(m)
+    u += 1e-3 * (m.md / m.md[-1])
+    u -= u[-1] - m.u0[-1]
+
+    def potential(u):
+        return 0.5 * np.sum(m.k * np.diff(u) ** 2) - np.sum(m.load * u)
+
+    energies = []
+    v_prev = v.copy()
+    for step in range(20000):
+        u_before = u.copy()
+        run_kernel(m, u, v, state, 1)
+        if step > 0:
+            energies.append(0.5 * np.sum(m.mass * v_prev * v) + potential(u_before))
+        v_prev = v.copy()
+    energies = np.array(energies)
+    swing = 0.5 * np.sum(m.mass * v_prev**2) + potential(u) - potential(m.u0)
+    assert np.ptp(energies) < 1e-7 * abs(swing) + 1e-9
+
+
+def test_no_tool_run_settles_to_static_sliding_state(study_case):
+    """Rung 4: without the oscillator the study case, started at rest from the static slack-off state, slides:
+    mean WOB after the start-up equals the target 60 kN within 0.5 %, and the bit drills at the rock law's
+    ROP = C (WOB − WOB_th) = 5.96 m/h within 0.5 %."""
+    case = short(study_case, duration=20.0, transient=10.0)
+    run = study.simulate(case, with_tool=False)
+    assert run.mean_wob == pytest.approx(60e3, rel=0.005)
+    assert run.rop == pytest.approx(case.drilling.c_rop * (60e3 - 5e3), rel=0.005)
+
+
+@pytest.mark.slow
+def test_surface_feed_averages_to_the_rop(study_case):
+    """Over 50 s the surface feeds the string at the bit's ROP within 2 %: the string's length is bounded.
+    (The feed itself swings ±20 % with a ~15 s period — the upper string's friction-limited slow mode — so a
+    window much shorter than that period would not show it.)"""
+    run = study.simulate(short(study_case, duration=60.0, transient=10.0), with_tool=False)
+    keep = run.time > 10.0
+    assert np.mean(run.top_velocity[keep]) == pytest.approx(run.rop, rel=0.02)
+
+
+def test_discrete_hookload_matches_soft_string(study_case):
+    """The lumped model's static state (friction at its limit on every node) and the continuous soft-string
+    slack-off solution give the same hookload to 0.1 % (tributary integration of the same w_c profile)."""
+    for with_tool in (False, True):
+        m = study.build_model(study_case, with_tool=with_tool)
+        td = study.torque_drag(study_case, "slackoff", with_tool=with_tool)
+        assert m.hookload == pytest.approx(td.hookload, rel=1e-3)
+
+
+def test_stiction_holds_a_string_below_its_breakout_load():
+    """Exact Coulomb friction: a string whose static state has every node at 60 % of its friction capacity,
+    with the bit off bottom and nothing driving it, does not creep at all (a regularised law would)."""
+    case = straight_case(mu=0.3, fixed_bit=False)
+    m = study.build_model(case, with_tool=False)
+    # Scale friction up so the static loads sit well inside the friction cone; gravity along a vertical hole
+    # has no contact force, so give every node an artificial capacity.
+    from dataclasses import replace
+    fric = np.full_like(m.fric, 1e5)
+    m2 = replace(m, fric=fric)
+    u, v, state = initial_state(m2)
+    state[1] = 0.0  # bit off bottom
+    state[2] = m2.u0[-1] + 1.0
+    u0 = u.copy()
+    run_kernel(m2, u, v, state, 2000)
+    assert np.max(np.abs(u - u0)) == 0.0
+    assert np.max(np.abs(v)) == 0.0
+
+
+def test_mesh_refuses_to_underresolve_the_wavelength(study_case):
+    """A 50 m element cannot carry an 18 Hz wave (λ ≈ 250 m needs ≥ 20 points): the mesh is refined to λ/20
+    and a note says so."""
+    case = study_case.with_values({"numerics.element_length": 50.0, "oscillator.frequency": 18.0})
+    m = study.build_model(case, with_tool=True)
+    assert any("refined" in n for n in m.notes)
+    assert np.max(np.diff(m.md)) <= 250 / 20 * 1.05
+
+
+def test_time_step_respects_cfl_and_the_shock_tool(study_case):
+    """Δt ≤ Δs/c for the pipe elements, and the model stays stable with a very stiff shock tool (Gershgorin
+    bound covers every spring): a 1e11 N/m tool still gives finite output."""
+    m = study.build_model(study_case, with_tool=True)
+    c = study_case.string[1].wave_speed
+    assert m.dt <= 2.0 / c
+    stiff = short(study_case, duration=1.0, transient=0.5, **{"oscillator.shock_tool_stiffness": 1e11})
+    run = study.simulate(stiff, with_tool=True)
+    assert np.all(np.isfinite(run.wob))
