@@ -46,8 +46,9 @@ SCHEMA = {
         "shock_tool_stiffness": ("stiffness", REQUIRED, (1e3, 1e11)),
         "force_model": ("choice:pulser,pump_open", "pulser", None),
         "length": ("length", 8.0, (0.5, 30.0)),
+        "shock_tool_length": ("length", 4.0, (0.1, 30.0)),
         "od": ("length", 0.172, (0.05, 0.5)),
-        "id": ("length", 0.057, (0.0, 0.5)),
+        "id": ("length", 0.076, (0.0, 0.5)),
         "linear_mass": ("linear_mass", 150.0, (1.0, 2000.0)),
         "youngs_modulus": ("pressure", STEEL_E, (1e9, 1e12)),
     },
@@ -85,7 +86,8 @@ COMPONENT_KEYS = {
 TOP_KEYS = {"name", "description", "survey", "bit_depth", "hole", "mud", "string", "oscillator", "drilling",
             "numerics"}
 # Defaults that change the physics, and so are reported when used.
-REPORTED_DEFAULTS = {("oscillator", "length"), ("oscillator", "od"), ("oscillator", "id"),
+REPORTED_DEFAULTS = {("oscillator", "length"), ("oscillator", "shock_tool_length"), ("oscillator", "od"),
+                     ("oscillator", "id"),
                      ("oscillator", "linear_mass")}
 
 

@@ -85,23 +85,24 @@ class Model:
 
 
 def node_distances(segments: tuple[Segment, ...], bit_depth: float, element_length: float,
-                   single: tuple[float, float] | None = None) -> np.ndarray:
+                   singles: tuple[tuple[float, float], ...] = ()) -> np.ndarray:
     """Node positions as distances from the bit (ascending, 0 ... bit_depth).
 
-    `single` = (lo, hi) is an interval meshed as one element (the shock tool), its ends always nodes.
+    Each interval (lo, hi) in `singles` is meshed as one element with both ends nodes: the shock tool (its
+    spring) and the pulser body (rigid at these frequencies; meshing it finer would only shrink the time step).
     """
-    req = sorted(set([0.0, bit_depth, *(single or ())]))
+    req = sorted(set([0.0, bit_depth, *(x for pair in singles for x in pair)]))
     optional = [s.bottom for s in segments[1:]]
     keep = list(req)
     for b in optional:
-        inside_single = single is not None and single[0] < b < single[1]
+        inside_single = any(lo < b < hi for lo, hi in singles)
         if not inside_single and min(abs(b - x) for x in keep) >= 0.5 * element_length:
             keep.append(b)
     keep = np.array(sorted(keep))
     pieces = [keep[:1]]
     for a, b in zip(keep[:-1], keep[1:]):
         n = max(1, int(math.ceil((b - a) / element_length - 1e-9)))
-        if single is not None and a == single[0] and b == single[1]:
+        if (a, b) in singles:
             n = 1
         pieces.append(np.linspace(a, b, n + 1)[1:])
     return np.concatenate(pieces)
@@ -137,10 +138,12 @@ def assemble(segments, bit_depth, trajectory, static: TorqueDrag, mu_cased, mu_o
             notes.append(f"element length {element_length:g} m cannot resolve the {wavelength:.0f} m wavelength at "
                          f"{oscillator.frequency:g} Hz; refined to {limit:.2f} m")
             element_length = limit
-        single = (oscillator.distance_from_bit, oscillator.distance_from_bit + oscillator.length)
+        singles = ((oscillator.pulser_distance, oscillator.distance_from_bit + oscillator.length),)
+        if oscillator.pulser_length > 0:
+            singles += ((oscillator.distance_from_bit, oscillator.pulser_distance),)
     else:
-        single = None
-    dist = node_distances(segments, bit_depth, element_length, single)
+        singles = ()
+    dist = node_distances(segments, bit_depth, element_length, singles)
     md = bit_depth - dist[::-1]  # surface first
     n = len(md) - 1
     edges_md, lin_mass, compliance, od = profile_arrays(segments)

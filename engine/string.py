@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -96,8 +96,9 @@ class Component:
 class Oscillator:
     """Hydraulic oscillator: pulser plus shock tool, placed `distance_from_bit` (m) above the bit.
 
-    distance_from_bit is measured from the bit to the tool's lower end, where the pulser node is; the shock
-    tool is the spring of stiffness `shock_tool_stiffness` (N/m) spanning the tool's `length` (m) above it.
+    The tool, `length` (m) long, is a pulser body below and a shock tool (`shock_tool_length`, m) above it.
+    distance_from_bit is measured from the bit to the tool's lower end. The shock tool is a spring of stiffness
+    `shock_tool_stiffness` (N/m); the pulser node is its lower end, on top of the (rigid steel) pulser body.
     Pulser force F = force_amplitude (N) · sin(2π · frequency (Hz) · t). force_model "pulser" (the study's)
     applies F to the pulser node; "pump_open" applies +F / −F across the shock tool.
     """
@@ -108,14 +109,15 @@ class Oscillator:
     shock_tool_stiffness: float
     force_model: str = "pulser"
     length: float = 8.0
+    shock_tool_length: float = 4.0
     od: float = 0.172
-    id: float = 0.057
+    id: float = 0.076
     linear_mass: float = 150.0
     youngs_modulus: float = STEEL_E
 
     def __post_init__(self):
-        for f in ("distance_from_bit", "force_amplitude", "frequency", "shock_tool_stiffness", "length", "od", "id",
-                  "linear_mass", "youngs_modulus"):
+        for f in ("distance_from_bit", "force_amplitude", "frequency", "shock_tool_stiffness", "length",
+                  "shock_tool_length", "od", "id", "linear_mass", "youngs_modulus"):
             object.__setattr__(self, f, float(getattr(self, f)))
         if self.force_model not in ("pulser", "pump_open"):
             raise InputError(f"oscillator.force_model: {self.force_model!r} is not 'pulser' or 'pump_open'")
@@ -129,10 +131,24 @@ class Oscillator:
             raise InputError("oscillator.shock_tool_stiffness: must be positive")
         if not self.length > 0 or not self.linear_mass > 0:
             raise InputError("oscillator.length and oscillator.linear_mass must be positive")
+        if not 0 < self.shock_tool_length <= self.length:
+            raise InputError(f"oscillator.shock_tool_length: must be positive and at most the tool length "
+                             f"({self.length:g} m)")
 
-    def as_component(self) -> Component:
-        return Component(name="hydraulic oscillator", kind="oscillator", od=self.od, id=self.id,
-                         linear_mass=self.linear_mass, length=self.length, youngs_modulus=self.youngs_modulus)
+    @property
+    def pulser_length(self) -> float:
+        """Length of the pulser body below the shock tool, m."""
+        return self.length - self.shock_tool_length
+
+    @property
+    def pulser_distance(self) -> float:
+        """Distance from the bit to the pulser node (the shock tool's lower end), m."""
+        return self.distance_from_bit + self.pulser_length
+
+    def as_component(self, part: str = "pulser") -> Component:
+        length = self.pulser_length if part == "pulser" else self.shock_tool_length
+        return Component(name=f"oscillator {part}", kind="oscillator", od=self.od, id=self.id,
+                         linear_mass=self.linear_mass, length=length, youngs_modulus=self.youngs_modulus)
 
 
 @dataclass(frozen=True)
@@ -190,7 +206,10 @@ def insert_oscillator(segments: tuple[Segment, ...], osc: Oscillator) -> tuple[S
             out.append(Segment(seg.component, seg.bottom, lo))
         if seg.top > hi:
             out.append(Segment(seg.component, hi, seg.top))
-    out.append(Segment(osc.as_component(), lo, hi))
+    mid = osc.pulser_distance
+    if mid > lo:
+        out.append(Segment(osc.as_component("pulser"), lo, mid))
+    out.append(Segment(osc.as_component("shock tool"), mid, hi))
     return tuple(sorted(out, key=lambda s: s.bottom))
 
 
@@ -230,7 +249,3 @@ def profile_arrays(segments: tuple[Segment, ...]):
     od = np.array([s.component.od for s in segments])
     return edges, mass, compliance, od
 
-
-def with_components(components, **changes):
-    """Copy of a component tuple with fields changed on every component (e.g. youngs_modulus)."""
-    return tuple(replace(c, **changes) for c in components)

@@ -48,7 +48,7 @@ def straight_well_document(depth=1000.0, mu=0.0, fixed_bit=True, damping=0.0, **
         "mud": {"density": 1000.0, "plastic_viscosity": 0.0, "yield_point": 0.0, "flow_rate": 0.0},
         "string": [{"name": "5in DP", "od": "5 in", "id": "4.276 in", "to_surface": True, "linear_mass": 35.0}],
         "oscillator": {"distance_from_bit": 500.0, "force_amplitude": 1000.0, "frequency": 10.0,
-                       "shock_tool_stiffness": 1e9, "length": 2.0, "od": "5 in", "id": "4.276 in",
+                       "shock_tool_stiffness": 1e9, "length": 2.0, "shock_tool_length": 1.0, "od": "5 in", "id": "4.276 in",
                        "linear_mass": 35.0},
         "drilling": {"wob": 50e3, "rop_ref": 6.5 / 3600, "wob_ref": 65e3, "wob_threshold": 5e3},
         "numerics": num,

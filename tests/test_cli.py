@@ -1,0 +1,93 @@
+"""The `detf` command line, run as a user would (a subprocess), with its exit codes."""
+import json
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from conftest import REPO, STUDY_CASE
+
+QUICK = ["--set", "numerics.duration=3s", "--set", "numerics.transient=1s"]
+
+
+def detf(*args, cwd=REPO):
+    return subprocess.run([sys.executable, "-m", "engine", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, timeout=600)
+
+
+def test_td_prints_hookload_and_writes_profile(tmp_path):
+    """`detf td` prints a JSON summary with the hookload and writes tension/contact along MD to CSV, from the
+    surface (MD 0, tension = hookload) to the bit (tension = −WOB in slack-off)."""
+    out = tmp_path / "td.csv"
+    r = detf("td", STUDY_CASE, "--mode", "slackoff", "--out", out)
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)
+    profile = pd.read_csv(out)
+    assert profile["md_m"].iloc[0] == 0 and profile["md_m"].iloc[-1] == pytest.approx(4134)
+    assert profile["tension_N"].iloc[0] == pytest.approx(summary["hookload_N"])
+    assert profile["tension_N"].iloc[-1] == pytest.approx(-60e3)
+
+
+def test_td_field_units(tmp_path):
+    """--units field reports klbf: the same hookload as SI divided by 4448.22 N/klbf."""
+    si = json.loads(detf("td", STUDY_CASE, "--mode", "pickup").stdout)
+    field = json.loads(detf("td", STUDY_CASE, "--mode", "pickup", "--units", "field").stdout)
+    assert field["hookload_klbf"] == pytest.approx(si["hookload_N"] / 4448.2216152605, rel=1e-9)
+
+
+def test_simulate_summary_and_series(tmp_path):
+    """`detf simulate` reports both mean WOBs, DETF = their difference, and writes both WOB series."""
+    out = tmp_path / "wob.csv"
+    r = detf("simulate", STUDY_CASE, *QUICK, "--out", out)
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s["detf_N"] == pytest.approx(s["mean_wob_with_tool_N"] - s["mean_wob_without_tool_N"])
+    assert s["detf_err_N"] > 0
+    series = pd.read_csv(out)
+    assert {"time_s", "wob_with_tool_N", "wob_without_tool_N"} <= set(series.columns)
+    assert series["time_s"].iloc[-1] == pytest.approx(3.0)
+
+
+def test_sweep_values_with_units_and_series(tmp_path):
+    """`detf sweep` over force with unit values and a series of two stiffnesses: one row per pair, progress
+    on stderr, the requested values in SI in the table."""
+    out = tmp_path / "sweep.csv"
+    r = detf("sweep", STUDY_CASE, *QUICK, "--param", "oscillator.force_amplitude", "--values", "5kN,20kN",
+             "--series", "oscillator.shock_tool_stiffness=1e7,4e7", "--out", out)
+    assert r.returncode == 0, r.stderr
+    t = pd.read_csv(out)
+    assert len(t) == 4
+    assert sorted(t["oscillator.force_amplitude_N"].unique()) == [5000.0, 20000.0]
+    assert "run 1/" in r.stderr
+
+
+def test_placement_sweep_gives_quarter_wave_lines_and_recommendation():
+    """A placement sweep's summary carries the quarter-wave lines and a recommendation ≥ 75 m from the bit."""
+    r = detf("sweep", STUDY_CASE, *QUICK, "--param", "oscillator.distance_from_bit", "--values", "50:150:50")
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s["recommendation"]["distance_from_bit_m"] >= 75
+    assert s["quarter_wave"]["peaks_m"][0] == pytest.approx(s["quarter_wave"]["wavelength_m"] / 4)
+    assert "reason" in s["recommendation"]
+
+
+@pytest.mark.parametrize("args,message", [
+    (["td", "missing.json"], "case file 'missing.json': No such file"),
+    (["td", STUDY_CASE, "--set", "drilling.wob=60kg"], "drilling.wob: '60kg' is not a force"),
+    (["td", STUDY_CASE, "--set", "drilling.wobb=60kN"], "unknown key"),
+    (["sweep", STUDY_CASE, "--param", "oscillator.colour", "--values", "1,2"], "not a numeric key"),
+    (["sweep", STUDY_CASE, "--param", "oscillator.frequency", "--values", "20:10:1"], "STOP >= START"),
+])
+def test_bad_input_exits_2_with_one_line(args, message):
+    """Bad input: exit code 2, a one-line message naming the problem on stderr, no traceback, nothing on stdout."""
+    r = detf(*args)
+    assert r.returncode == 2
+    assert message in r.stderr
+    assert "Traceback" not in r.stderr
+    assert r.stdout == ""
+
+
+def test_usage_error_exits_2():
+    r = detf("simulate")
+    assert r.returncode == 2
