@@ -84,15 +84,19 @@ def advance(u, v, k, dt_over_m, stick, damp, load, mass, osc_node, osc_pair_node
         acc_vtop = 0.0
         for _ in range(steps_per_sample):
             f_osc = osc_amp * math.sin(osc_omega * t)
+            # The pulser force rides on the node's load for this step (restored exactly after the sweep),
+            # which keeps the per-node loop free of branches on the node index.
+            saved_osc = load[osc_node] if osc_node >= 0 else 0.0
+            saved_pair = load[osc_pair_node] if osc_pair_node >= 0 else 0.0
+            if osc_node >= 0:
+                load[osc_node] = saved_osc + f_osc
+            if osc_pair_node >= 0:
+                load[osc_pair_node] = saved_pair - f_osc
             t_prev = 0.0  # no element above the surface node
             for i in range(n):
                 ui = u[i]
                 tension = k[i] * (u[i + 1] - ui)
                 force = tension - t_prev + load[i]
-                if i == osc_node:
-                    force += f_osc
-                elif i == osc_pair_node:
-                    force -= f_osc
                 vt = v[i] + dt_over_m[i] * force
                 if update_contact:
                     # Contact from the instantaneous tension (mean of the two elements at the node).
@@ -102,16 +106,19 @@ def advance(u, v, k, dt_over_m, stick, damp, load, mass, osc_node, osc_pair_node
                 else:
                     jm = stick[i]
                 t_prev = tension
-                # Stick test: friction can stop the node within this step -> it sticks.
+                # Stick test: if friction can stop the node within this step, it sticks (v = 0);
+                # otherwise the friction impulse is taken off against the motion.
                 a = abs(vt) - jm
-                if a <= 0.0:
-                    vn = 0.0
-                else:
-                    vn = math.copysign(a, vt) * damp[i]
+                vn = math.copysign(a, vt) * damp[i] if a > 0.0 else 0.0
                 v[i] = vn
                 u[i] = ui + dt * vn
+            f_bit = load[n]
+            if osc_node >= 0:
+                load[osc_node] = saved_osc
+            if osc_pair_node >= 0:
+                load[osc_pair_node] = saved_pair
             # Bit node: spring above, gravity, then friction and rock law solved together.
-            vt = v[n] + dt_over_m[n] * (load[n] - t_prev + (f_osc if osc_node == n else 0.0))
+            vt = v[n] + dt_over_m[n] * (f_bit - t_prev)
             vb, wob, on_bottom = bit_update(vt, mass[n], dt, bit_fric, bit_damp_c, wob_th, inv_c_rop, on_bottom,
                                             fixed_bit)
             ub = u[n] + dt * vb

@@ -309,12 +309,15 @@ def quarter_wave_lines(case: Case, max_distance: float) -> dict:
             "peaks_m": peaks, "dips_m": dips}
 
 
-def recommend_placement(distance, detf_n, err_n, wavelength, min_distance=MIN_DISTANCE_FROM_BIT) -> dict:
-    """Pick the placement on the plateau of DETF vs distance, at least `min_distance` from the bit.
+def recommend_placement(distance, detf_n, err_n, wavelength, min_distance=MIN_DISTANCE_FROM_BIT,
+                        tolerance=0.01) -> dict:
+    """Pick the placement on the plateau of DETF vs distance, at least `min_distance` (m) from the bit.
 
     A sharp local maximum near the bit is fragile: real BHA parts (MWD, motor rubber) shift it. So each
-    candidate is scored by the *worst* DETF within ±λ/8 of it (at least its two neighbours): the winner is
-    the spot whose neighbourhood stays high, i.e. the plateau.
+    candidate is scored by the *worst* DETF within ±λ/8 of it (at least its two neighbours): a high score means
+    a neighbourhood that stays high, i.e. a plateau. Among the candidates scoring within `tolerance` (relative)
+    or two standard errors of the best, the one nearest the bit is named: the start of the plateau, since
+    moving the tool further up buys nothing.
     """
     distance, detf_n, err_n = map(np.asarray, (distance, detf_n, err_n))
     order = np.argsort(distance)
@@ -326,11 +329,14 @@ def recommend_placement(distance, detf_n, err_n, wavelength, min_distance=MIN_DI
     half = max(wavelength / 8.0, step * 1.01)
     score = np.array([detf_n[(np.abs(distance - d) <= half) & ok].min() if is_ok else -np.inf
                       for d, is_ok in zip(distance, ok)])
-    best = int(np.argmax(score))
+    top = int(np.argmax(score))
+    slack = max(tolerance * abs(score[top]), 2.0 * float(np.max(err_n[ok])))
+    best = int(np.flatnonzero(ok & (score >= score[top] - slack))[0])
     peak = int(np.argmax(np.where(ok, detf_n, -np.inf)))
     d = float(distance[best])
     reason = (f"{d:.0f} m from the bit: DETF {detf_n[best] / 1e3:.2f} ± {err_n[best] / 1e3:.2f} kN, and no less than "
-              f"{score[best] / 1e3:.2f} kN within ±{half:.0f} m, so small shifts of the peaks by BHA parts cost little.")
+              f"{score[best] / 1e3:.2f} kN within ±{half:.0f} m, so small shifts of the peaks by BHA parts cost "
+              f"little; placing the tool further up gains at most {(score[top] - score[best]) / 1e3:.2f} kN.")
     if peak != best:
         neighbourhood = detf_n[(np.abs(distance - distance[peak]) <= half) & ok].min()
         reason += (f" The highest single value, {detf_n[peak] / 1e3:.2f} kN at {distance[peak]:.0f} m, falls to "

@@ -1,0 +1,70 @@
+"""Study-level pieces: block averaging, baseline sharing, quarter-wave lines, the placement advice."""
+import numpy as np
+import pytest
+
+from engine import study
+
+from conftest import short
+
+
+def test_block_mean_error_of_white_noise():
+    """For independent samples the block-averaging standard error equals σ/√n within its own sampling
+    uncertainty (20 blocks: relative s.e. of the estimate ≈ 1/√(2·19) ≈ 16 %, so allow 50 %)."""
+    rng = np.random.default_rng(7)
+    x = rng.normal(5.0, 2.0, 100_000)
+    mean, err = study.block_mean(x, 20)
+    assert mean == pytest.approx(5.0, abs=4 * 2.0 / np.sqrt(len(x)))
+    assert err == pytest.approx(2.0 / np.sqrt(len(x)), rel=0.5)
+
+
+def test_block_mean_error_grows_for_correlated_samples():
+    """A slowly varying signal: the block error is far larger than the naive σ/√n (which would hide it)."""
+    t = np.linspace(0, 10, 100_000)
+    x = np.sin(2 * np.pi * 0.35 * t) + np.random.default_rng(1).normal(0, 0.1, t.size)
+    _, err = study.block_mean(x, 10)
+    assert err > 10 * x.std() / np.sqrt(x.size)
+
+
+def test_recommendation_prefers_the_plateau_to_a_sharp_peak():
+    """A curve with a sharp peak at 100 m (higher than everything) and a plateau from 250 m: the advice is the
+    first point whose whole ±λ/8 (±31 m) neighbourhood lies on the plateau — 275 m, since 250 m has the 20 kN
+    point at 225 m within reach — not the peak, and never closer than 75 m."""
+    d = np.arange(50.0, 451.0, 25.0)
+    detf = np.where(d >= 250, 40e3, 20e3)
+    detf[d == 100] = 50e3
+    r = study.recommend_placement(d, detf, np.full_like(d, 50.0), wavelength=250.0)
+    assert r["distance_m"] == 275.0
+    assert "100 m" in r["reason"]
+
+
+def test_quarter_wave_lines_follow_the_wave_speed(study_case):
+    """λ = c/f with c the travel-time-weighted sqrt(EA/m) of the string near the bit (≈ 4.5 km/s for pipe with
+    tool joints); peaks at odd quarter wavelengths, dips at half wavelengths."""
+    o = study.quarter_wave_lines(study_case.with_value("oscillator.frequency", 18.0), 450.0)
+    assert 4300 < o["wave_speed_m_s"] < 4800
+    assert o["wavelength_m"] == pytest.approx(o["wave_speed_m_s"] / 18.0)
+    np.testing.assert_allclose(o["peaks_m"][:2], [o["wavelength_m"] / 4, 3 * o["wavelength_m"] / 4])
+    np.testing.assert_allclose(o["dips_m"][:1], [o["wavelength_m"] / 2])
+
+
+def test_placement_sweep_shares_one_baseline(study_case):
+    """Sweeping the tool's distance needs one baseline (the string without the tool) for all placements;
+    a friction sweep needs one per value. Checked by the runs the sweep reports."""
+    case = short(study_case, duration=2.0, transient=1.0)
+    calls = []
+    study.sweep(case, "oscillator.distance_from_bit", [100.0, 200.0, 300.0],
+                progress=lambda done, total, what: calls.append(total))
+    assert calls[-1] == 3 + 1
+    calls.clear()
+    study.sweep(case, "hole.friction_open", [0.3, 0.4], progress=lambda done, total, what: calls.append(total))
+    assert calls[-1] == 2 + 2
+
+
+def test_cancel_stops_a_run(study_case):
+    """Setting the cancel event stops a run at its next chunk with `Cancelled`."""
+    import threading
+
+    ev = threading.Event()
+    ev.set()
+    with pytest.raises(study.Cancelled):
+        study.simulate(study_case, cancel=ev)
