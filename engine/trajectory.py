@@ -135,7 +135,7 @@ class Trajectory:
         tan /= np.linalg.norm(tan, axis=1)[:, None]
         d1 = np.where(straight, -1.0, -b * np.cos((1.0 - sigma) * b) / sb)
         d2 = np.where(straight, 1.0, b * np.cos(sigma * b) / sb)
-        curv = np.where(straight, 0.0, (d1 * t1 + d2 * t2) / dmd[:, None])
+        curv = (d1 * t1 + d2 * t2) / dmd[:, None]  # on a "straight" interval: (t2 − t1)/ΔMD, the limit
         # Position: integral of the slerp tangent along the arc (its limit on a straight interval).
         p1 = np.where(straight, sigma - sigma**2 / 2, (np.cos((1 - sigma) * b) - np.cos(b)) / (b * sb))
         p2 = np.where(straight, sigma**2 / 2, (1 - np.cos(sigma * b)) / (b * sb))
