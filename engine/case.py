@@ -14,7 +14,7 @@ import copy
 import hashlib
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -158,14 +158,21 @@ class Case:
 
     def with_value(self, dotted_key: str, value) -> "Case":
         """A new case with one value changed (dotted key, e.g. 'oscillator.frequency'; value SI or with units)."""
-        return parse_case(set_in_document(self.document, dotted_key, value))
+        return self.with_values({dotted_key: value})
 
     def with_values(self, changes: dict) -> "Case":
-        """A new case with several values changed at once (dotted key -> value)."""
+        """A new case with several values changed at once (dotted key -> value).
+
+        The survey reader's notes (where the stations came from) carry over: the document holds the stations.
+        """
         doc = self.document
         for k, v in changes.items():
             doc = set_in_document(doc, k, v)
-        return parse_case(doc)
+        new = parse_case(doc)
+        if not self.survey.notes:
+            return new
+        survey = replace(new.survey, notes=self.survey.notes)
+        return replace(new, survey=survey, notes=tuple(self.survey.notes) + new.notes)
 
     def without(self, section: str) -> dict:
         doc = copy.deepcopy(self.document)

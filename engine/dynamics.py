@@ -167,7 +167,8 @@ def step_reference(u, v, state, m):
     else:
         jm = m.stick
     vn = np.where(np.abs(vt) <= jm, 0.0, np.sign(vt) * (np.abs(vt) - jm) * m.damp)
-    vb, wob, on_bottom = bit_update.py_func(vt[n], m.mass[n], m.dt, m.bit_fric, m.bit_damp_c, m.wob_th,
+    bit = getattr(bit_update, "py_func", bit_update)  # the plain function, also under NUMBA_DISABLE_JIT=1
+    vb, wob, on_bottom = bit(vt[n], m.mass[n], m.dt, m.bit_fric, m.bit_damp_c, m.wob_th,
                                             m.inv_c_rop, state[STATE_ON_BOTTOM], m.fixed_bit)
     vn[n] = vb
     u_new = u + m.dt * vn

@@ -195,3 +195,20 @@ def test_time_step_respects_cfl_and_the_shock_tool(study_case):
     stiff = short(study_case, duration=1.0, transient=0.5, **{"oscillator.shock_tool_stiffness": 1e11})
     run = study.simulate(stiff, with_tool=True)
     assert np.all(np.isfinite(run.wob))
+
+
+def test_runs_without_jit():
+    """NUMBA_DISABLE_JIT=1 (plain Python kernels, for debugging) still runs a short simulation."""
+    import subprocess
+    import sys
+
+    from conftest import REPO
+
+    code = ("from engine.case import load_case; from engine import study\n"
+            "c = load_case('data/cases/study.json').with_values({'numerics.element_length': 50.0, "
+            "'numerics.duration': 0.01, 'numerics.transient': 0.005, 'numerics.sample_interval': 0.005})\n"
+            "r = study.simulate(c); print(r.mean_wob)\n")
+    env = {**__import__("os").environ, "NUMBA_DISABLE_JIT": "1"}
+    r = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert float(r.stdout.strip()) > 0
