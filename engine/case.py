@@ -256,6 +256,8 @@ def _component(raw, i, notes):
         length = vals["joints"] * vals["joint_length"]
     else:
         length = vals["length"]
+    if vals["id"] >= vals["od"]:
+        raise InputError(f"{label}.id: {vals['id'] * 1000:g} mm is not less than the OD {vals['od'] * 1000:g} mm")
     comp = Component(name=vals["name"], kind=vals["kind"], od=vals["od"], id=vals["id"],
                      linear_mass=vals["linear_mass"], length=None if vals["to_surface"] else length,
                      youngs_modulus=vals["youngs_modulus"], density=vals["density"], to_surface=vals["to_surface"])
@@ -328,6 +330,20 @@ def parse_case(doc: dict, base_dir: str | Path | None = None) -> Case:
         raise InputError("drilling.wob_ref: must be above drilling.wob_threshold")
     if numerics["transient"] >= numerics["duration"]:
         raise InputError("numerics.transient: must be shorter than numerics.duration")
+    averaged = (numerics["duration"] - numerics["transient"]) / numerics["sample_interval"]
+    if averaged < 2 * numerics["blocks"]:
+        raise InputError(f"numerics.duration: only {averaged:.0f} samples after the transient; need at least "
+                         f"{2 * numerics['blocks']} (two per averaging block) — run longer or sample more often")
+    if drilling["wob_threshold"] >= drilling["wob"]:
+        raise InputError("drilling.wob_threshold: must be below drilling.wob (at or below the threshold the bit "
+                         "does not drill)")
+    for i, (comp, _) in enumerate(parsed):
+        if comp.od >= hole["bit_diameter"]:
+            raise InputError(f"string[{i}].od: {comp.od * 1000:g} mm does not fit the {hole['bit_diameter'] * 1000:g} "
+                             f"mm hole")
+    if osc["od"] >= hole["bit_diameter"]:
+        raise InputError(f"oscillator.od: {osc['od'] * 1000:g} mm does not fit the {hole['bit_diameter'] * 1000:g} "
+                         f"mm hole")
     if hole["casing_shoe"] > bit_depth:
         raise InputError("hole.casing_shoe: is below the bit depth")
     if osc["id"] >= osc["od"]:
@@ -388,8 +404,12 @@ def set_in_document(doc: dict, dotted_key: str, value) -> dict:
     if last not in allowed and not (len(parts) == 1 and last in ("bit_depth", "name")):
         raise InputError(f"{dotted_key}: unknown key")
     if parts[0] == "string" and last in ("length", "joints", "joint_length", "to_surface"):
+        # A component's length is given one way: setting one form drops the others (joints and joint_length
+        # are one form together).
+        keep = {"joints": ("joint_length",), "joint_length": ("joints",)}.get(last, ())
         for k in ("length", "joints", "joint_length", "to_surface"):
-            node.pop(k, None)
+            if k != last and k not in keep:
+                node.pop(k, None)
     node[last] = value
     return doc
 

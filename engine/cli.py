@@ -13,7 +13,7 @@ import sys
 import numpy as np
 
 from engine.errors import InputError
-from engine.units import convert, to_si
+from engine.units import SI_UNIT, convert, to_si
 
 # Output quantities: name -> dimension; unit per system.
 OUTPUT_UNITS = {
@@ -46,6 +46,16 @@ class Output:
             return float(x)
         return convert(float(x), dimension, unit)
 
+    def param_name(self, key: str, dimension: str) -> str:
+        """Column name for a swept case key: in output units where we have them, else labelled in SI."""
+        if dimension in self.units:
+            return self.name(key, dimension)
+        unit = SI_UNIT.get(dimension, "")
+        return key if not unit else f"{key}_{unit.replace('/', '_per_').replace('*', '_').replace('^', '')}"
+
+    def param_array(self, x, dimension: str):
+        return self.array(x, dimension) if dimension in self.units else np.asarray(x)
+
     def array(self, x: np.ndarray, dimension: str) -> np.ndarray:
         unit = self.unit(dimension)
         if not unit or dimension in ("dimensionless", "frequency", "time"):
@@ -75,6 +85,7 @@ def _number_or_text(text):
 def parse_values(text: str, dimension: str, key: str) -> list[float]:
     """'START:STOP:STEP' (inclusive of STOP) or 'v1,v2,...'; each with units or bare SI."""
     if ":" in text:
+        dimension = "dimensionless" if dimension == "count" else dimension
         parts = text.split(":")
         if len(parts) != 3:
             raise InputError(f"--values {text!r}: expected START:STOP:STEP or v1,v2,...")
@@ -85,6 +96,7 @@ def parse_values(text: str, dimension: str, key: str) -> list[float]:
         if n > 2000:
             raise InputError(f"--values {text!r}: {n} values is too many (at most 2000)")
         return [start + i * step for i in range(n)]
+    dimension = "dimensionless" if dimension in ("count", "text", "bool") else dimension
     items = [p.strip() for p in text.split(",") if p.strip()]
     if not items:
         raise InputError(f"--values {text!r}: no values")
@@ -135,7 +147,9 @@ def cmd_simulate(args, out: Output):
         })
         frame[out.name("wob_with_tool", "force")] = out.array(tool.wob, "force")
         frame[out.name("hookload_with_tool", "force")] = out.array(np.full_like(tool.wob, tool.hookload), "force")
-    summary["notes"] = list(dict.fromkeys(case.notes + baseline.notes))
+        summary["notes"] = list(dict.fromkeys(case.notes + baseline.notes + tool.notes))
+    else:
+        summary["notes"] = list(dict.fromkeys(case.notes + baseline.notes))
     if args.out:
         import pandas as pd
 
@@ -173,12 +187,10 @@ def cmd_sweep(args, out: Output):
 
     result = study.sweep(case, args.param, values, series=series, workers=args.workers, progress=show)
     t = result.table
-    pdim = dim if dim in OUTPUT_UNITS["si"] else "dimensionless"
-    rows = pd.DataFrame({out.name(args.param, pdim): out.array(t["value"], pdim)})
+    rows = pd.DataFrame({out.param_name(args.param, dim): out.param_array(t["value"], dim)})
     if series is not None:
         sdim = dimension_of(series[0])
-        sdim = sdim if sdim in OUTPUT_UNITS["si"] else "dimensionless"
-        rows.insert(0, out.name(series[0], sdim), out.array(t["series"], sdim))
+        rows.insert(0, out.param_name(series[0], sdim), out.param_array(t["series"], sdim))
     for col, base, d in (("detf_N", "detf", "force"), ("detf_err_N", "detf_err", "force"),
                          ("wob_tool_N", "mean_wob_with_tool", "force"),
                          ("wob_baseline_N", "mean_wob_without_tool", "force"),
@@ -189,7 +201,7 @@ def cmd_sweep(args, out: Output):
     if result.overlay is not None:
         o = result.overlay
         summary["quarter_wave"] = {
-            out.name("wave_speed", "speed" if out.system == "si" else "dimensionless"):
+            ("wave_speed_m_per_s" if out.system == "si" else "wave_speed_ft_per_s"):
                 o["wave_speed_m_s"] if out.system == "si" else o["wave_speed_m_s"] / 0.3048,
             out.name("wavelength", "length"): out.value(o["wavelength_m"], "length"),
             "frequency_Hz": o["frequency_hz"],
@@ -276,6 +288,11 @@ def main(argv=None) -> int:
     except Exception as exc:  # an internal error: say so plainly, exit 1
         print(f"detf: internal error: {exc.__class__.__name__}: {exc}", file=sys.stderr)
         return 1
-    json.dump(summary, sys.stdout, indent=2, default=float)
+    try:
+        text = json.dumps(summary, indent=2, default=float, allow_nan=False)
+    except ValueError:
+        print("detf: internal error: the results contain NaN or infinity", file=sys.stderr)
+        return 1
+    sys.stdout.write(text)
     print()
     return 0

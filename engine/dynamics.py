@@ -10,6 +10,8 @@ velocity update, which is what makes them exact (no regularisation):
 * friction: the trial velocity without friction is v*; the friction impulse can remove at most
   J/m = μ w_c ℓ Δt / m from it. If |v*| ≤ J/m the node sticks (v = 0), else J/m is taken off against v*.
   (A tanh or viscous law instead lets a node creep under any static load.)
+  Static and kinetic μ are equal, as in the study; μ_s ≠ μ_k needs only a second `stick` array used when
+  the node's previous velocity is zero.
 * viscous mud drag c·ℓ is implicit too: v_new = (m v* − J sgn v*) / (m + c ℓ Δt).
 * bit: ROP = C (WOB − WOB_th) when drilling, 0 ≤ WOB ≤ WOB_th when it holds still, WOB = 0 off bottom.
   1/C is a very stiff dashpot (~3e7 N·s/m), so it is solved with the velocity, never explicitly.
@@ -100,7 +102,7 @@ def advance(u, v, k, dt_over_m, stick, damp, load, mass, osc_node, osc_pair_node
                 vt = v[i] + dt_over_m[i] * force
                 if update_contact:
                     # Contact from the instantaneous tension (mean of the two elements at the node).
-                    tn = 0.5 * (tension + t_prev)
+                    tn = 0.5 * (tension + t_prev) if i > 0 else tension
                     wc2 = contact_a[i] * tn * tn + contact_b[i] * tn + contact_c[i]
                     jm = fric_coef[i] * math.sqrt(wc2 if wc2 > 0.0 else 0.0)
                 else:
@@ -123,7 +125,9 @@ def advance(u, v, k, dt_over_m, stick, damp, load, mass, osc_node, osc_pair_node
                                             fixed_bit)
             ub = u[n] + dt * vb
             if on_bottom < 0.5 and ub >= hole_bottom and not fixed_bit:
-                # The bit comes back to the hole bottom: a plastic impact, drilling resumes next step.
+                # The bit comes back to the hole bottom: a plastic impact, drilling resumes next step. The
+                # rock takes the bit's momentum within this step, so the impulse counts in the mean WOB.
+                wob += mass[n] * vb / dt
                 ub = hole_bottom
                 vb = 0.0
                 on_bottom = 1.0
@@ -162,7 +166,7 @@ def step_reference(u, v, state, m):
         force[m.osc_pair_node] -= f_osc
     vt = v + m.dt_over_m * force
     if m.update_contact:
-        t_node = 0.5 * (np.concatenate([[0.0], tension]) + np.concatenate([tension, [0.0]]))
+        t_node = 0.5 * (np.concatenate([[tension[0]], tension]) + np.concatenate([tension, [0.0]]))
         jm = m.fric_coef * np.sqrt(np.maximum(m.contact_a * t_node**2 + m.contact_b * t_node + m.contact_c, 0.0))
     else:
         jm = m.stick
@@ -174,6 +178,7 @@ def step_reference(u, v, state, m):
     u_new = u + m.dt * vn
     hole_bottom = state[STATE_HOLE_BOTTOM]
     if on_bottom < 0.5 and u_new[n] >= hole_bottom and not m.fixed_bit:
+        wob += m.mass[n] * vn[n] / m.dt
         u_new[n], vn[n], on_bottom = hole_bottom, 0.0, 1.0
     if on_bottom > 0.5 and u_new[n] > hole_bottom:
         hole_bottom = u_new[n]

@@ -50,7 +50,7 @@ class Model:
     contact_a: np.ndarray     # w_c² = a T² + b T + c per node (update_contact option)
     contact_b: np.ndarray
     contact_c: np.ndarray
-    mu: np.ndarray            # friction coefficient per node
+    contact_scale: np.ndarray  # friction capacity per unit contact force per length, m (update_contact)
     trib: np.ndarray          # tributary length per node, m
     element_length: float     # requested element length after any refinement, m
     notes: tuple[str, ...] = ()
@@ -77,7 +77,7 @@ class Model:
 
     @property
     def fric_coef(self):
-        return self.mu * self.trib * self.dt / self.mass
+        return self.contact_scale * self.dt / self.mass
 
     @property
     def n_nodes(self):
@@ -112,12 +112,6 @@ def _cumulative_piecewise(edges, values, x):
     """∫_{edges[0]}^{x} of a piecewise-constant function (values between edges), exact."""
     cum = np.concatenate([[0.0], np.cumsum(values * np.diff(edges))])
     return np.interp(x, edges, cum)
-
-
-def _cumulative_samples(xs, ys, x):
-    """∫_{xs[0]}^{x} of a function sampled at xs (trapezoid rule, then linear in between)."""
-    cum = np.concatenate([[0.0], np.cumsum(0.5 * (ys[1:] + ys[:-1]) * np.diff(xs))])
-    return np.interp(x, xs, cum)
 
 
 def assemble(segments, bit_depth, trajectory, static: TorqueDrag, mu_cased, mu_open, casing_shoe,
@@ -167,11 +161,10 @@ def assemble(segments, bit_depth, trajectory, static: TorqueDrag, mu_cased, mu_o
     bounds = np.concatenate([[md[0]], 0.5 * (md[1:] + md[:-1]), [md[-1]]])
     trib = np.diff(bounds)
     mass = np.diff(_cumulative_piecewise(e_md, m_md, bounds))
-    # Buoyed weight and friction per length sampled on the fine soft-string grid, integrated per node.
-    wb_fine = _piecewise_at(e_md, m_md, static.md) * G * buoyancy_factor
-    gravity = np.diff(_cumulative_samples(static.md, wb_fine * np.cos(static.inc), bounds))
-    fric = np.diff(_cumulative_samples(static.md, static.friction, bounds))
-    mu = np.where(md <= casing_shoe, mu_cased, mu_open)
+    # Gravity along the hole and friction capacity per node: the soft-string solution's integrals over each
+    # node's tributary length (interpolated between its fine grid points, which include every boundary).
+    gravity = np.diff(np.interp(bounds, static.md, static.cum_gravity))
+    fric = np.diff(np.interp(bounds, static.md, static.cum_friction))
     if damping_per_length is None:
         damping_per_length = couette_drag(plastic_viscosity, hole_diameter, _piecewise_at(e_md, od[::-1], md))
     damp_c = damping_per_length * trib
@@ -198,11 +191,17 @@ def assemble(segments, bit_depth, trajectory, static: TorqueDrag, mu_cased, mu_o
     ca = np.einsum("ij,ij->i", curv, curv)
     cb = 2 * wb_node * np.einsum("ij,ij->i", curv, g_lat)
     cc = wb_node**2 * np.einsum("ij,ij->i", g_lat, g_lat)
+    # Scale so that at the static tension the node's capacity is exactly the integrated `fric` (the run starts
+    # in equilibrium); the contact then varies with tension as |T κ + w_b g_lat| at the node says.
+    t_node = np.concatenate([[tension[0]], 0.5 * (tension[1:] + tension[:-1]), [tension[-1]]])
+    wc0 = np.sqrt(np.maximum(ca * t_node**2 + cb * t_node + cc, 0.0))
+    mu = np.where(md <= casing_shoe, mu_cased, mu_open)
+    contact_scale = np.where(wc0 > 1e-9, fric / np.where(wc0 > 1e-9, wc0, 1.0), mu * trib)
     return Model(md=md, mass=mass, k=k, load=load, fric=fric, damp_c=damp_c, u0=u0, tension0=tension,
                  hookload=float(hookload), wob=float(wob), dt=dt, osc_node=osc_node, osc_pair_node=pair,
                  osc_amp=float(amp), osc_omega=float(omega), wob_th=float(wob_th), inv_c_rop=1.0 / c_rop,
                  fixed_bit=bool(fixed_bit), update_contact=bool(update_contact), contact_a=ca, contact_b=cb,
-                 contact_c=cc, mu=mu, trib=trib, element_length=element_length, notes=tuple(notes))
+                 contact_c=cc, contact_scale=contact_scale, trib=trib, element_length=element_length, notes=tuple(notes))
 
 
 def _piecewise_at(edges, values, x):

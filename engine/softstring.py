@@ -28,14 +28,18 @@ E_DOWN = np.array([0.0, 0.0, 1.0])
 
 @dataclass(frozen=True)
 class TorqueDrag:
-    """Static profile. md (m, from surface, ascending), tension (N), contact (N/m), inc (rad);
-    hookload (N), surface torque (N·m, rotating mode only, else 0), mode and WOB (N)."""
+    """Static profile. md (m, from surface, ascending), tension (N), contact (N/m), inc (rad), friction μ w_c
+    (N/m); cum_gravity and cum_friction (N): ∫ w_b cos(inc) ds and ∫ μ w_c ds from surface to each md, each
+    interval integrated with its own component's weight (Simpson), so a jump in w_b at a component boundary is
+    not smeared; hookload (N), surface torque (N·m, rotating mode only, else 0), mode and WOB (N)."""
 
     md: np.ndarray
     tension: np.ndarray
     contact: np.ndarray
     inc: np.ndarray
     friction: np.ndarray
+    cum_gravity: np.ndarray
+    cum_friction: np.ndarray
     hookload: float
     torque: float
     mode: str
@@ -90,6 +94,7 @@ def soft_string(trajectory: Trajectory, bit_depth: float, segments: tuple[Segmen
     n = len(s)
     T = np.empty(n)
     T[-1] = -wob
+    fric_step = np.empty(n - 1)
     torque = 0.0
     for j in range(n - 2, -1, -1):
         h = s[j + 1] - s[j]
@@ -101,16 +106,22 @@ def soft_string(trajectory: Trajectory, bit_depth: float, segments: tuple[Segmen
         k3 = rate(Tj - 0.5 * h * k2, t_mid[j], k_mid[j], w, m)
         k4 = rate(Tj - h * k3, t_top[j], k_top[j], w, m)
         T[j] = Tj - h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        wc_step = (contact(T[j], t_top[j], k_top[j], w) + 4 * contact(Tj - 0.5 * h * k2, t_mid[j], k_mid[j], w)
+                   + contact(Tj, t_bot[j], k_bot[j], w)) * h / 6.0
+        fric_step[j] = m * wc_step
         if sigma == 0.0:
-            torque += h * m * radius[j] * contact(0.5 * (T[j] + Tj), t_mid[j], k_mid[j], w)
+            torque += radius[j] * m * wc_step
     # Contact and friction per length at grid points (interval values on the upper side; last from below).
     wb_node = np.append(wb, wb[-1])
     mu_node = np.append(mu, mu[-1])
     lat = T[:, None] * k_node + wb_node[:, None] * (E_DOWN[None, :] - t_node[:, 2:3] * t_node)
     wc = np.linalg.norm(lat, axis=1)
     inc = np.arccos(np.clip(t_node[:, 2], -1, 1))
-    return TorqueDrag(md=s, tension=T, contact=wc, inc=inc, friction=mu_node * wc, hookload=float(T[0]),
-                      torque=float(torque), mode=mode, wob=float(wob))
+    grav_step = wb * (t_top[:, 2] + 4 * t_mid[:, 2] + t_bot[:, 2]) * np.diff(s) / 6.0
+    cum_gravity = np.concatenate([[0.0], np.cumsum(grav_step)])
+    cum_friction = np.concatenate([[0.0], np.cumsum(fric_step)])
+    return TorqueDrag(md=s, tension=T, contact=wc, inc=inc, friction=mu_node * wc, cum_gravity=cum_gravity,
+                      cum_friction=cum_friction, hookload=float(T[0]), torque=float(torque), mode=mode, wob=float(wob))
 
 
 def _segment_index(segments, bit_depth, md):

@@ -16,7 +16,7 @@ import math
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
@@ -96,10 +96,10 @@ def _buoyancy(case: Case) -> float:
 
 def torque_drag(case: Case, mode: str = "slackoff", wob: float | None = None, with_tool: bool = True,
                 max_step: float = 1.0) -> TorqueDrag:
-    """Static soft-string profile of the case (tool in place by default). wob in N, default the case's."""
-    wob = case.drilling.wob if wob is None else wob
-    if mode != "slackoff" and wob is None:
-        wob = 0.0
+    """Static soft-string profile of the case (tool in place by default). wob in N; default the case's WOB
+    when sliding, 0 (off bottom) for pickup and rotating."""
+    if wob is None:
+        wob = case.drilling.wob if mode == "slackoff" else 0.0
     return soft_string(trajectory_of(case), case.bit_depth, segments_of(case, with_tool), _buoyancy(case),
                        case.hole.friction_cased, case.hole.friction_open, case.hole.casing_shoe, mode, wob,
                        max_step=max_step)
@@ -137,7 +137,6 @@ def run_model(model: Model, duration: float, transient: float, sample_interval: 
     steps_per_sample = max(1, math.ceil(sample_interval / model.dt))
     dt = sample_interval / steps_per_sample  # a whole number of steps per sample: exact sample times
     if dt != model.dt:
-        from dataclasses import replace
         model = replace(model, dt=dt)
     n_samples = int(round(duration / sample_interval))
     u, v = model.u0.copy(), np.zeros_like(model.u0)
@@ -297,16 +296,24 @@ def _value_si(case: Case, key: str) -> float:
 def quarter_wave_lines(case: Case, max_distance: float) -> dict:
     """Distances from the bit (m) where DETF peaks (odd ¼λ) and dips (multiples of ½λ) are expected.
 
-    The wave speed is travel-time weighted over the string between the bit and `max_distance`, with each
-    component's sqrt(EA / linear mass), the speed of the model's own bar (tool joints add mass, not EA).
+    Each line is where the wave's travel time from the bit is an odd number of quarter periods (peaks) or a
+    whole number of half periods (dips), with each component's speed sqrt(EA / linear mass) — the speed of the
+    model's own bar (tool joints add mass, not EA). `wave_speed_m_s` and `wavelength_m` summarise it over
+    [0, max_distance] (travel-time weighted).
     """
     segs = lay_out(case.string, case.bit_depth)
+    f = case.oscillator.frequency
+    edges = np.array([0.0] + [s.top for s in segs])
+    times = np.concatenate([[0.0], np.cumsum([s.length / s.component.wave_speed for s in segs])])
+    t_max = float(np.interp(max_distance, edges, times))
+
+    def at_time(t):
+        return float(np.interp(t, times, edges))
+
+    peaks = [at_time((2 * n - 1) / (4 * f)) for n in range(1, 400) if (2 * n - 1) / (4 * f) <= t_max]
+    dips = [at_time(n / (2 * f)) for n in range(1, 400) if n / (2 * f) <= t_max]
     c = travel_time_wave_speed(segs, 0.0, max_distance)
-    lam = c / case.oscillator.frequency
-    peaks = [(2 * n - 1) * lam / 4 for n in range(1, 200) if (2 * n - 1) * lam / 4 <= max_distance]
-    dips = [n * lam / 2 for n in range(1, 200) if n * lam / 2 <= max_distance]
-    return {"wave_speed_m_s": c, "wavelength_m": lam, "frequency_hz": case.oscillator.frequency,
-            "peaks_m": peaks, "dips_m": dips}
+    return {"wave_speed_m_s": c, "wavelength_m": c / f, "frequency_hz": f, "peaks_m": peaks, "dips_m": dips}
 
 
 def recommend_placement(distance, detf_n, err_n, wavelength, min_distance=MIN_DISTANCE_FROM_BIT,
@@ -327,8 +334,16 @@ def recommend_placement(distance, detf_n, err_n, wavelength, min_distance=MIN_DI
         raise InputError(f"placement sweep: no value is at least {min_distance:g} m from the bit")
     step = np.min(np.diff(distance)) if len(distance) > 1 else 0.0
     half = max(wavelength / 8.0, step * 1.01)
-    score = np.array([detf_n[(np.abs(distance - d) <= half) & ok].min() if is_ok else -np.inf
-                      for d, is_ok in zip(distance, ok)])
+    # The window looks at every swept point, also those closer than the limit: a peak at 75 m is judged by
+    # the drop towards the bit too. The sweep's end points are candidates only if nothing else is (their
+    # window is one-sided).
+    score = np.array([detf_n[np.abs(distance - d) <= half].min() for d in distance])
+    inner = ok.copy()
+    if len(distance) > 2:
+        inner[[0, -1]] = False
+    if not inner.any():
+        inner = ok
+    score = np.where(inner, score, -np.inf)
     top = int(np.argmax(score))
     slack = max(tolerance * abs(score[top]), 2.0 * float(np.max(err_n[ok])))
     best = int(np.flatnonzero(ok & (score >= score[top] - slack))[0])
@@ -338,7 +353,7 @@ def recommend_placement(distance, detf_n, err_n, wavelength, min_distance=MIN_DI
               f"{score[best] / 1e3:.2f} kN within ±{half:.0f} m, so small shifts of the peaks by BHA parts cost "
               f"little; placing the tool further up gains at most {(score[top] - score[best]) / 1e3:.2f} kN.")
     if peak != best:
-        neighbourhood = detf_n[(np.abs(distance - distance[peak]) <= half) & ok].min()
+        neighbourhood = detf_n[np.abs(distance - distance[peak]) <= half].min()
         reason += (f" The highest single value, {detf_n[peak] / 1e3:.2f} kN at {distance[peak]:.0f} m, falls to "
                    f"{neighbourhood / 1e3:.2f} kN within ±{half:.0f} m.")
     reason += f" Placements closer than {min_distance:g} m to the bit are excluded (MWD interference)."

@@ -137,8 +137,9 @@ class Trajectory:
         d2 = np.where(straight, 1.0, b * np.cos(sigma * b) / sb)
         curv = (d1 * t1 + d2 * t2) / dmd[:, None]  # on a "straight" interval: (t2 − t1)/ΔMD, the limit
         # Position: integral of the slerp tangent along the arc (its limit on a straight interval).
-        p1 = np.where(straight, sigma - sigma**2 / 2, (np.cos((1 - sigma) * b) - np.cos(b)) / (b * sb))
-        p2 = np.where(straight, sigma**2 / 2, (1 - np.cos(sigma * b)) / (b * sb))
+        # Written as products of sines: the differences of cosines they equal lose digits at small doglegs.
+        p1 = np.where(straight, sigma - sigma**2 / 2, 2 * np.sin((2 - sigma) * b / 2) * np.sin(sigma * b / 2) / (b * sb))
+        p2 = np.where(straight, sigma**2 / 2, 2 * np.sin(sigma * b / 2) ** 2 / (b * sb))
         pos = self.positions[j] + dmd[:, None] * (p1 * t1 + p2 * t2)
         if beyond.any():
             ds = (s[beyond] - md[-1])[:, None]
@@ -186,6 +187,12 @@ def minimum_curvature(survey: Survey, bit_depth: float | None = None) -> Traject
         azi = np.concatenate([[azi[0]], azi])
         notes.append(f"survey starts at MD {survey.md[0]:g} m: tied in to a vertical hole at MD 0")
     pos, t, beta = minimum_curvature_inner(md, np.radians(inc), np.radians(azi))
+    reversal = np.flatnonzero(beta > np.pi - 1e-6)
+    if reversal.size:
+        # Opposite tangents: no unique circular arc joins them (and no drill string could follow it).
+        row = reversal[0] + 2 - (len(md) - len(survey.md))
+        raise InputError(f"survey row {row}: the hole turns back on itself (a 180° dogleg from the previous "
+                         f"station); no arc joins the two stations")
     dls = beta / np.diff(md)
     worst = int(np.argmax(dls)) if len(dls) else 0
     if len(dls) and dls[worst] > DLS_WARN:

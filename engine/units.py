@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import math
+import re
 
 import pint
 
@@ -39,7 +40,7 @@ DISPLAY_UNIT = {
            "viscosity": "mPa*s", "flow_rate": "L/s", "damping": "N*s/m^2", "diameter": "mm",
            "force_per_length": "N/m"},
     "field": {"length": "ft", "force": "klbf", "time": "s", "frequency": "Hz", "speed": "ft/h",
-              "stiffness": "lbf/in", "linear_mass": "lb/ft", "density": "ppg", "pressure": "lbf/(100*ft^2)",
+              "stiffness": "lbf/in", "linear_mass": "lb/ft", "density": "ppg", "pressure": "lbf100ft2",
               "viscosity": "cP", "flow_rate": "gpm", "damping": "N*s/m^2", "diameter": "in",
               "force_per_length": "lbf/ft"},
 }
@@ -63,6 +64,10 @@ def _quantity(value: str, key: str):
     text = value.strip()
     # Drillers write "6°/30m" and "10.4ppg"; pint needs the degree sign spelt out.
     text = text.replace("°", " deg ").replace("ppf", " ppf")
+    # Mud yield point is written lbf/100ft² in the field; pint would read "100ft" as a number times feet.
+    text = re.sub(r"lbf\s*/\s*100\s*ft\s*(\^?2|²)", "lbf100ft2", text)
+    # pint's "bbl" is the 31.5 gal barrel; the oilfield barrel is 42 US gal.
+    text = re.sub(r"\bbbl\b", "oil_barrel", text)
     try:
         return ureg.Quantity(text)
     except Exception as exc:  # pint raises several unrelated types for bad text
@@ -84,17 +89,22 @@ def to_si(value, dimension: str, key: str) -> float:
         target = SI_UNIT[dimension]
         if isinstance(q, (int, float)):
             number = float(q)  # a bare number in a string ("75") is SI, like a plain number
+        elif dimension == "dimensionless" and q.dimensionless:
+            number = float(q.to("").magnitude)  # "25 %" -> 0.25
         elif q.unitless:
             number = float(q.magnitude)
-        elif q.dimensionless and dimension == "dimensionless":
-            number = float(q.to("").magnitude)
+        elif dimension == "frequency" and any(u in str(q.units) for u in ("radian", "revolution", "turn", "rpm")):
+            # pint turns 900 rpm into 94 Hz (rad/s); the oscillator's rate is in pulses per second.
+            raise InputError(f"{key}: give the frequency in Hz (pulses per second), not {value!r}")
         else:
             try:
                 number = float(q.to(target).magnitude)
             except pint.DimensionalityError:
+                if dimension == "dimensionless":
+                    raise InputError(f"{key}: {value!r} is not a plain number") from None
                 raise InputError(
                     f"{key}: {value!r} is not a {dimension.replace('_', ' ')} "
-                    f"(expected units like {SI_UNIT[dimension] or 'a plain number'})") from None
+                    f"(expected units like {SI_UNIT[dimension]})") from None
     else:
         raise InputError(f"{key}: expected a number or a quantity with units, got {value!r}")
     if not math.isfinite(number):

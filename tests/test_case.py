@@ -51,10 +51,26 @@ def test_units_convert_to_si(text, dimension, si):
     ("numerics.element_length", -1, "numerics.element_length: -1 is below"),
     ("mud.density", "1.25 kg/m^3", "mud.density"),
     ("string.0.linear_mass", "35 kN", "string\\[0\\].linear_mass: '35 kN' is not a linear mass"),
+    ("string.0.id", "6 in", "string\\[0\\].id: 152.4 mm is not less than the OD"),
+    ("string.0.od", "10 in", "string\\[0\\].od: 254 mm does not fit the 215.9 mm hole"),
+    ("drilling.wob_threshold", "60 kN", "drilling.wob_threshold: must be below drilling.wob"),
+    ("numerics.sample_interval", "1 s", "numerics.duration: only 4 samples"),
+    ("oscillator.frequency", "900 rpm", "oscillator.frequency: give the frequency in Hz"),
+    ("hole.friction_open", "35 %", None),
 ])
 def test_bad_values_are_refused_naming_the_key(doc, path, value, match):
+    """Each bad value raises InputError whose message starts with the key (match None: accepted)."""
+    if match is None:
+        assert parse_case(set_in_document(doc, path, value)).hole.friction_open == pytest.approx(0.35)
+        return
     with pytest.raises(InputError, match=match):
         parse_case(set_in_document(doc, path, value))
+
+
+def test_setting_joints_keeps_the_joint_length(study_case):
+    """--set string.1.joints=250 changes the count and keeps the joint length (9.14 m): 2285 m of DP."""
+    c = study_case.with_value("string.1.joints", 250)
+    assert c.string[1].length == pytest.approx(250 * 9.14)
 
 
 def test_unknown_and_missing_keys_are_refused(doc):

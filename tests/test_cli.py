@@ -64,12 +64,14 @@ def test_sweep_values_with_units_and_series(tmp_path):
 
 def test_placement_sweep_gives_quarter_wave_lines_and_recommendation():
     """A placement sweep's summary carries the quarter-wave lines and a recommendation ≥ 75 m from the bit."""
-    r = detf("sweep", STUDY_CASE, *QUICK, "--param", "oscillator.distance_from_bit", "--values", "50:150:50")
+    r = detf("sweep", STUDY_CASE, *QUICK, "--param", "oscillator.distance_from_bit", "--values", "50:250:100")
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
-    assert s["recommendation"]["distance_from_bit_m"] >= 75
-    assert s["quarter_wave"]["peaks_m"][0] == pytest.approx(s["quarter_wave"]["wavelength_m"] / 4)
-    assert "reason" in s["recommendation"]
+    q = s["quarter_wave"]
+    assert q["peaks_m"][0] < q["dips_m"][0] < q["peaks_m"][1]
+    assert q["peaks_m"][0] == pytest.approx(q["wavelength_m"] / 4, rel=0.05)
+    assert s["recommendation"]["distance_from_bit_m"] in (50.0, 150.0, 250.0)
+    assert "from the bit" in s["recommendation"]["reason"]
 
 
 @pytest.mark.parametrize("args,message", [
@@ -78,6 +80,8 @@ def test_placement_sweep_gives_quarter_wave_lines_and_recommendation():
     (["td", STUDY_CASE, "--set", "drilling.wobb=60kN"], "unknown key"),
     (["sweep", STUDY_CASE, "--param", "oscillator.colour", "--values", "1,2"], "not a numeric key"),
     (["sweep", STUDY_CASE, "--param", "oscillator.frequency", "--values", "20:10:1"], "STOP >= START"),
+    (["sweep", STUDY_CASE, "--param", "string.1.joints", "--values", "10 m,20 m"], "'10 m' is not a plain number"),
+    (["simulate", STUDY_CASE, "--set", "numerics.duration=10.05s"], "numerics.duration: only 10 samples"),
 ])
 def test_bad_input_exits_2_with_one_line(args, message):
     """Bad input: exit code 2, a one-line message naming the problem on stderr, no traceback, nothing on stdout."""

@@ -42,10 +42,12 @@ def test_observed_order_of_mesh_convergence(case):
     assert order > 1.0
 
 
-def test_mean_wob_converged_in_run_length(study_case):
-    """The running mean after the transient settles: mean WOB with the tool over 10–30 s and over 10–60 s
-    agree within 0.5 %, and each lies within a few block errors of the other."""
-    run = study.simulate(short(study_case, duration=60.0, transient=10.0))
-    keep_short = (run.time > 10) & (run.time <= 30)
-    early = run.wob[keep_short].mean()
-    assert early == pytest.approx(run.mean_wob, rel=0.005)
+@pytest.mark.parametrize("with_tool", [True, False])
+def test_mean_wob_converged_in_run_length(study_case, with_tool):
+    """The running mean after the transient has settled: the mean WOB over 10–35 s and over 35–60 s (disjoint
+    windows) differ by less than 0.05 % (≈ 50 N), and by less than four of their combined block errors."""
+    run = study.simulate(short(study_case, duration=60.0, transient=10.0), with_tool=with_tool)
+    first, err1 = study.block_mean(run.wob[(run.time > 10) & (run.time <= 35)], 5)
+    second, err2 = study.block_mean(run.wob[run.time > 35], 5)
+    assert abs(first - second) < 5e-4 * second
+    assert abs(first - second) < 4 * math.hypot(err1, err2)

@@ -158,23 +158,70 @@ def test_discrete_hookload_matches_soft_string(study_case):
         assert m.hookload == pytest.approx(td.hookload, rel=1e-3)
 
 
-def test_stiction_holds_a_string_below_its_breakout_load():
-    """Exact Coulomb friction: a string whose static state has every node at 60 % of its friction capacity,
-    with the bit off bottom and nothing driving it, does not creep at all (a regularised law would)."""
-    case = straight_case(mu=0.3, fixed_bit=False)
-    m = study.build_model(case, with_tool=False)
-    # Scale friction up so the static loads sit well inside the friction cone; gravity along a vertical hole
-    # has no contact force, so give every node an artificial capacity.
+@pytest.mark.parametrize("ratio,moves", [(0.6, False), (1.2, True)])
+def test_stiction_holds_below_breakout_and_slips_above(ratio, moves):
+    """Exact Coulomb friction: every node of an unstretched string carries a net load of `ratio` × its friction
+    capacity, the bit is off bottom. At 0.6 nothing moves, not by a single bit of a float, over 2000 steps (a
+    regularised law would creep); at 1.2 every node slides."""
     from dataclasses import replace
-    fric = np.full_like(m.fric, 1e5)
-    m2 = replace(m, fric=fric)
+
+    m = study.build_model(straight_case(mu=0.3, fixed_bit=False), with_tool=False)
+    fric = np.full_like(m.fric, 500.0)
+    m2 = replace(m, fric=fric, load=ratio * fric, u0=np.zeros_like(m.u0))
     u, v, state = initial_state(m2)
-    state[1] = 0.0  # bit off bottom
-    state[2] = m2.u0[-1] + 1.0
-    u0 = u.copy()
+    state[1], state[2] = 0.0, 10.0  # off bottom, hole bottom far below
     run_kernel(m2, u, v, state, 2000)
-    assert np.max(np.abs(u - u0)) == 0.0
-    assert np.max(np.abs(v)) == 0.0
+    if moves:
+        assert np.all(v > 0)
+    else:
+        assert np.max(np.abs(u)) == 0.0 and np.max(np.abs(v)) == 0.0
+
+
+BIT = dict(m=100.0, dt=1e-3, fric=200.0, damp_c=0.0, wob_th=5e3, inv_c_rop=3.3e7)
+
+
+@pytest.mark.parametrize("force,expected_v,expected_wob,on_bottom", [
+    # Drilling: m v = p − dt (WOB_th + J) − dt v / C  =>  v = dt (F − WOB_th − J) / (m + dt / C), WOB = WOB_th + v/C.
+    (60e3, 1e-3 * (60e3 - 5e3 - 200.0) / (100.0 + 1e-3 * 3.3e7), None, 1.0),
+    # Held still: the force (3 kN) is below WOB_th + J: v = 0 and the bit takes it all (WOB = 3 kN).
+    (3e3, 0.0, 3e3, 1.0),
+    # Held still at the threshold: 5.1 kN = WOB_th + 100 N, within friction: WOB = WOB_th.
+    (5.1e3, 0.0, 5e3, 1.0),
+    # Pulled back with 1 kN: friction (200 N) cannot hold it; it lifts off, WOB = 0, v = −dt (1000 − 200)/m.
+    (-1e3, -1e-3 * (1e3 - 200.0) / 100.0, 0.0, 0.0),
+    # Pulled back with 150 N: friction holds it; WOB = 0, still on bottom.
+    (-150.0, 0.0, 0.0, 1.0),
+])
+def test_bit_law_cases_by_hand(force, expected_v, expected_wob, on_bottom):
+    """The set-valued rock law with friction, solved by hand for each branch, from rest on bottom."""
+    b = BIT
+    v_trial = b["dt"] * force / b["m"]
+    v, wob, ob = dynamics.bit_update(v_trial, b["m"], b["dt"], b["fric"], b["damp_c"], b["wob_th"], b["inv_c_rop"],
+                                     1.0, False)
+    assert v == pytest.approx(expected_v, rel=1e-12, abs=1e-15)
+    if expected_wob is None:
+        expected_wob = b["wob_th"] + v * b["inv_c_rop"]
+    assert wob == pytest.approx(expected_wob, rel=1e-12, abs=1e-9)
+    assert ob == on_bottom
+
+
+def test_bit_landing_impulse_counts_in_the_wob():
+    """A bit falling onto the hole bottom at v0 stops within the step (plastic impact): that step's WOB is the
+    impulse m v0 / Δt, so ∫ WOB dt over the landing equals the momentum the bit brought. A free bit node
+    (no springs, loads or friction) checks it by hand."""
+    from dataclasses import replace
+
+    m = study.build_model(straight_case(fixed_bit=False), with_tool=False)
+    z = np.zeros_like(m.fric)
+    m2 = replace(m, k=np.zeros_like(m.k), load=z, fric=z, damp_c=z)
+    u, v, state = initial_state(m2)
+    v0 = 0.5
+    v[-1] = v0
+    state[1], state[2] = 0.0, u[-1] + 0.5 * v0 * m2.dt  # off bottom, half a step above it
+    wob, vbit, _ = run_kernel(m2, u, v, state, 3)
+    assert wob[0] * m2.dt == pytest.approx(m2.mass[-1] * v0, rel=1e-12)
+    assert vbit[0] == 0.0 and state[1] == 1.0
+    assert u[-1] == state[2]
 
 
 def test_mesh_refuses_to_underresolve_the_wavelength(study_case):
@@ -206,7 +253,8 @@ def test_runs_without_jit():
 
     code = ("from engine.case import load_case; from engine import study\n"
             "c = load_case('data/cases/study.json').with_values({'numerics.element_length': 50.0, "
-            "'numerics.duration': 0.01, 'numerics.transient': 0.005, 'numerics.sample_interval': 0.005})\n"
+            "'numerics.duration': 0.02, 'numerics.transient': 0.01, 'numerics.sample_interval': 0.0005, "
+            "'numerics.blocks': 2})\n"
             "r = study.simulate(c); print(r.mean_wob)\n")
     env = {**__import__("os").environ, "NUMBA_DISABLE_JIT": "1"}
     r = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True, timeout=300)

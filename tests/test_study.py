@@ -37,14 +37,39 @@ def test_recommendation_prefers_the_plateau_to_a_sharp_peak():
     assert "100 m" in r["reason"]
 
 
-def test_quarter_wave_lines_follow_the_wave_speed(study_case):
-    """λ = c/f with c the travel-time-weighted sqrt(EA/m) of the string near the bit (≈ 4.5 km/s for pipe with
-    tool joints); peaks at odd quarter wavelengths, dips at half wavelengths."""
-    o = study.quarter_wave_lines(study_case.with_value("oscillator.frequency", 18.0), 450.0)
-    assert 4300 < o["wave_speed_m_s"] < 4800
-    assert o["wavelength_m"] == pytest.approx(o["wave_speed_m_s"] / 18.0)
-    np.testing.assert_allclose(o["peaks_m"][:2], [o["wavelength_m"] / 4, 3 * o["wavelength_m"] / 4])
-    np.testing.assert_allclose(o["dips_m"][:1], [o["wavelength_m"] / 2])
+def test_quarter_wave_lines_follow_the_travel_time(study_case):
+    """The first peak line is where the wave from the bit has travelled a quarter period: through the 27.4 m of
+    5" HWDP (c = sqrt(EA/m) = 4.78 km/s) and then 5" DP (4.48 km/s). Computed here by hand from the library
+    figures (EA of the tube, adjusted linear mass), to 0.1 m; dips at half periods."""
+    import math
+
+    f = 18.0
+    o = study.quarter_wave_lines(study_case.with_value("oscillator.frequency", f), 450.0)
+    E = 206.8e9
+    area = lambda od, idd: math.pi / 4 * ((od * 0.0254) ** 2 - (idd * 0.0254) ** 2)
+    c_hw = math.sqrt(E * area(5, 3) / (49.3 * 1.48816394))
+    c_dp = math.sqrt(E * area(5, 4.276) / (23.52 * 1.48816394))
+    t_hw = 3 * 9.14 / c_hw
+
+    def distance_at(t):
+        return c_hw * t if t <= t_hw else 3 * 9.14 + c_dp * (t - t_hw)
+
+    assert 4700 < c_hw < 4850 and 4400 < c_dp < 4550
+    np.testing.assert_allclose(o["peaks_m"][:2], [distance_at(1 / (4 * f)), distance_at(3 / (4 * f))], atol=0.1)
+    np.testing.assert_allclose(o["dips_m"][:2], [distance_at(1 / (2 * f)), distance_at(1 / f)], atol=0.1)
+
+
+def test_recommendation_judges_an_edge_peak_by_both_sides():
+    """A peak at 75 m that falls to 10 kN at 50 m is fragile even though 50 m is below the limit: the advice
+    is the plateau, not 75 m."""
+    d = np.arange(50.0, 451.0, 25.0)
+    detf = np.full_like(d, 50e3)
+    detf[d == 50] = 10e3
+    detf[d == 75] = 60e3
+    detf[d == 100] = 55e3
+    detf[(d > 100) & (d < 250)] = 30e3
+    r = study.recommend_placement(d, detf, np.full_like(d, 50.0), wavelength=250.0)
+    assert r["distance_m"] >= 250
 
 
 def test_placement_sweep_shares_one_baseline(study_case):
@@ -68,3 +93,14 @@ def test_cancel_stops_a_run(study_case):
     ev.set()
     with pytest.raises(study.Cancelled):
         study.simulate(study_case, cancel=ev)
+
+
+def test_snapshots_give_node_fields(study_case):
+    """Node fields at chosen times: at t = 0.5 s the tension profile is still close to the static one at the
+    surface (the hookload, within 1 %), and velocities are finite everywhere."""
+    case = short(study_case, duration=1.0, transient=0.5)
+    run = study.simulate(case, snapshot_times=(0.5,))
+    snap = run.snapshots[0.5]
+    assert len(snap["tension"]) == len(snap["md"]) - 1
+    assert snap["tension"][0] == pytest.approx(run.hookload, rel=0.01)
+    assert np.all(np.isfinite(snap["velocity"]))

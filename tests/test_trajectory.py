@@ -2,11 +2,11 @@
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from engine.errors import InputError
-from engine.trajectory import Survey, minimum_curvature, wrap_azimuth_difference
+from engine.trajectory import Survey, minimum_curvature, tangent, wrap_azimuth_difference
 
 from conftest import DATA
 
@@ -93,6 +93,12 @@ def test_bad_surveys_are_refused_naming_the_row(md, inc, azi, match):
         Survey(md, inc, azi)
 
 
+def test_hole_turning_back_is_refused():
+    """Opposite tangents at two stations (0° then 180°) admit no unique arc: refused, naming the row."""
+    with pytest.raises(InputError, match="survey row 3: the hole turns back"):
+        minimum_curvature(Survey([0, 100, 200], [0, 0, 180], [0, 0, 0]))
+
+
 def test_dls_beyond_sane_limit_warns():
     """A 30°/30 m dogleg is almost surely a typo: the trajectory is still computed but a note says so."""
     tr = minimum_curvature(Survey([0, 100, 130], [0, 0, 30], [0, 0, 0]))
@@ -115,6 +121,8 @@ def test_geometry_invariants(sv):
     """For any survey: tangents are unit vectors; the chord between stations is never longer than the MD
     step; interpolated positions hit the stations; the arc's curvature magnitude is dogleg/ΔMD."""
     md, inc, azi = sv
+    t = tangent(np.radians(inc), np.radians(azi))
+    assume(np.all(np.einsum("ij,ij->i", t[1:], t[:-1]) > -0.9999))  # reversals are refused (own test)
     tr = minimum_curvature(Survey(md, inc, azi))
     np.testing.assert_allclose(np.linalg.norm(tr.tangents, axis=1), 1, rtol=1e-12)
     chord = np.linalg.norm(np.diff(tr.positions, axis=0), axis=1)

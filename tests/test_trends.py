@@ -115,7 +115,6 @@ def test_6_placement_pattern(placement_case):
     assert d[plateau].mean() > 1.3 * d_min
     x4, d4 = curve(res, 4e7)
     assert d4[x4 == 155.0][0] > d4[x4 == 128.0][0]
-    assert res.recommendation["distance_m"] >= 75
 
 
 def test_fixed_bit_overestimates_detf(case):

@@ -1,0 +1,88 @@
+"""Real-browser fixtures: a `panel serve dashboard` process and Debian's Chromium for pytest-playwright.
+
+No `playwright install`: Chromium comes from the system (`apt-get install chromium`), launched headless
+with --no-sandbox (CI containers run as root). The server is started once per test session on a free port
+from the repository root, exactly as the README says, and stopped at the end.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+CHROMIUM = os.environ.get("DETF_CHROMIUM", "/usr/bin/chromium")
+CHROMIUM_ARGS = ["--no-sandbox", "--headless", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run"]
+SCREENSHOTS = Path(os.environ.get("DETF_SCREENSHOTS", "/tmp/detf-browser"))
+
+
+def pytest_collection_modifyitems(items):
+    if not Path(CHROMIUM).exists() and not shutil.which("chromium"):
+        skip = pytest.mark.skip(reason=f"no Chromium at {CHROMIUM} (apt-get install chromium)")
+        for item in items:
+            if "browser" in item.keywords:
+                item.add_marker(skip)
+
+
+@pytest.fixture(scope="session")
+def browser_type_launch_args(browser_type_launch_args):
+    return {**browser_type_launch_args, "executable_path": CHROMIUM, "args": CHROMIUM_ARGS, "headless": True}
+
+
+@pytest.fixture(scope="session")
+def browser_context_args(browser_context_args):
+    return {**browser_context_args, "viewport": {"width": 1500, "height": 1000}, "accept_downloads": True}
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="session")
+def server_url():
+    """URL of the app served by a real `panel serve dashboard` subprocess."""
+    port = _free_port()
+    log = open(SCREENSHOTS.parent / f"detf-serve-{port}.log", "w") if SCREENSHOTS.parent.exists() else None
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "panel", "serve", "dashboard", "--port", str(port), "--address", "127.0.0.1",
+         f"--allow-websocket-origin=127.0.0.1:{port}"],
+        cwd=REPO, stdout=log or subprocess.DEVNULL, stderr=subprocess.STDOUT)
+    url = f"http://127.0.0.1:{port}/dashboard"
+    deadline = time.time() + 90
+    while True:
+        try:
+            with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=2):
+                break
+        except OSError:
+            if proc.poll() is not None or time.time() > deadline:
+                proc.kill()
+                raise RuntimeError(f"panel serve did not start (exit code {proc.poll()})")
+            time.sleep(0.5)
+    yield url
+    proc.terminate()
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+    if log:
+        log.close()
+
+
+@pytest.fixture
+def shots():
+    """Save a screenshot under DETF_SCREENSHOTS (default /tmp/detf-browser) for a look afterwards."""
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+
+    def take(page, name):
+        page.screenshot(path=str(SCREENSHOTS / f"{name}.png"))
+    return take

@@ -1,0 +1,159 @@
+"""The dashboard in a real browser (Chromium via pytest-playwright) against a real `panel serve` process.
+
+Each test opens a fresh page (a new session), shortens the runs through the UI itself (Advanced numerics:
+1 s discarded, 3 s simulated; 4 placements; 2 sweep points) and checks what a user would see. Screenshots
+go to /tmp/detf-browser/ (DETF_SCREENSHOTS).
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.browser
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+GOOD = DATA / "surveys" / "mwd_contractor_m.csv"
+BAD = DATA / "dashboard" / "md_not_increasing.csv"
+LOAD_TIMEOUT = 90_000
+RUN_TIMEOUT = 150_000
+
+
+def open_app(page, url):
+    """Open the app and start collecting console errors and page errors into page.detf_errors."""
+    errors = []
+    page.on("console", lambda m: errors.append(f"console {m.type}: {m.text}") if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(f"page error: {e}"))
+    page.detf_errors = errors
+    page.goto(url)
+    page.get_by_text("Press Run to simulate the case").wait_for(timeout=LOAD_TIMEOUT)
+    return page
+
+
+def tab(page, name):
+    page.locator(".bk-tab", has_text=name).first.click()  # bokeh tabs carry no ARIA role
+    page.wait_for_timeout(400)
+
+
+def set_number(page, css_class, value):
+    box = page.locator(f".{css_class} input").first
+    box.fill(str(value))
+    box.press("Enter")
+    page.wait_for_timeout(300)
+
+
+def quick_settings(page, frequency=None, duration=3):
+    """Short runs, set through the UI the way a user would (transient before duration: it must stay shorter)."""
+    tab(page, "Oscillator & operation")
+    page.get_by_text("Advanced: numerics").click()
+    page.wait_for_timeout(300)
+    set_number(page, "detf-transient", 1)
+    set_number(page, "detf-duration", duration)
+    set_number(page, "detf-placement-count", 4)
+    if frequency is not None:
+        set_number(page, "detf-frequency", frequency)
+    tab(page, "Parameter sweep")
+    set_number(page, "detf-sweep-count", 2)
+
+
+def run_and_wait(page):
+    page.get_by_role("button", name="Run", exact=True).click()
+    page.get_by_text("Done in").wait_for(timeout=RUN_TIMEOUT)
+
+
+def test_page_loads_without_console_errors(page, server_url, shots):
+    """The page loads on the study case, ready to run, and the console stays clean (all assets local)."""
+    open_app(page, server_url)
+    page.get_by_role("button", name="Run", exact=True).wait_for()
+    for name in ("Trajectory", "String", "Oscillator & operation", "Parameter sweep", "Static profile", "Results"):
+        tab(page, name)
+    page.wait_for_timeout(1000)
+    shots(page, "01_loaded")
+    assert page.detf_errors == []
+
+
+def test_survey_upload_good_then_bad(page, server_url, shots):
+    """A contractor's MWD export uploads and its stations show; then a file with MD going backwards is
+    refused with a message naming the row, and the previous (good) trajectory stays."""
+    open_app(page, server_url)
+    tab(page, "Trajectory")
+    dropper = page.locator("input.filepond--browser")
+    dropper.set_input_files(str(GOOD))
+    page.get_by_text("Survey 'mwd_contractor_m.csv' loaded").wait_for(timeout=30_000)
+    page.get_by_text("mwd_contractor_m.csv —").wait_for()
+    shots(page, "02_survey_good")
+    dropper.set_input_files(str(BAD))
+    alert = page.get_by_text("refused, previous trajectory kept")
+    alert.wait_for(timeout=30_000)
+    text = alert.inner_text()
+    assert "row" in text and "MD" in text
+    assert page.get_by_text("mwd_contractor_m.csv —").is_visible()
+    shots(page, "03_survey_bad")
+    assert page.detf_errors == []
+
+
+def test_oversized_survey_is_refused_without_dropping_the_connection(page, server_url, tmp_path):
+    """A 6 MB file is refused in the browser (limit 5 MB) with a message; the session keeps working."""
+    big = tmp_path / "huge_survey.csv"
+    big.write_bytes(b"MD,Inc,Azi\n" + b"0,0,0\n" * (6 * 1024 * 1024 // 6))
+    open_app(page, server_url)
+    tab(page, "Trajectory")
+    page.locator("input.filepond--browser").set_input_files(str(big))
+    page.get_by_text("File is too large", exact=True).wait_for(timeout=20_000)
+    tab(page, "String")  # the websocket is still alive: the tab's content arrives from the server
+    page.get_by_text("Insert above selected row").wait_for(timeout=20_000)
+
+
+def test_run_shows_results_and_exports_download(page, server_url, shots):
+    """Run completes with progress, the four plot families get data, and exports download: the placement
+    plot as PNG and the one-page report as HTML."""
+    open_app(page, server_url)
+    quick_settings(page)
+    shots(page, "04_settings")
+    run_and_wait(page)
+    page.get_by_text("Recommended placement:").wait_for()
+    page.get_by_text("DETF at 201 m:").wait_for()
+    assert page.locator("canvas").count() >= 2
+    page.wait_for_timeout(800)
+    shots(page, "05_results")
+    with page.expect_download(timeout=60_000) as dl:
+        page.locator(".detf-export-placement").click()
+    png = Path(dl.value.path()).read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n", dl.value.suggested_filename
+    assert dl.value.suggested_filename.endswith(".png")
+    with page.expect_download(timeout=60_000) as dl:
+        page.get_by_text("One-page report (HTML)").click()
+    report = Path(dl.value.path()).read_text()
+    assert "Recommended placement" in report and "<svg" in report
+    for name in ("Parameter sweep", "Static profile"):
+        tab(page, name)
+        page.wait_for_timeout(800)
+        shots(page, f"06_{name.split()[0].lower()}")
+    assert page.detf_errors == []
+
+
+def test_two_sessions_run_at_once(browser, server_url, shots):
+    """Two browser sessions run different studies at the same time; the second responds while the first is
+    running, and both finish."""
+    pages = []
+    for freq in (17, 19):
+        context = browser.new_context(viewport={"width": 1400, "height": 900})
+        p = open_app(context.new_page(), server_url)
+        quick_settings(p, frequency=freq, duration=5)
+        pages.append(p)
+    a, b = pages
+    a.get_by_role("button", name="Run", exact=True).click()
+    b.get_by_role("button", name="Run", exact=True).click()
+    t0 = time.time()
+    b.get_by_text(": run ").first.wait_for(timeout=30_000)  # b's progress text while a is also busy
+    a_running = not a.get_by_text("Done in").is_visible()
+    for p in pages:
+        p.get_by_text("Done in").wait_for(timeout=RUN_TIMEOUT)
+    assert a_running, "the first session finished before the second even reported progress"
+    shots(a, "07_session_a")
+    shots(b, "07_session_b")
+    for p in pages:
+        assert p.detf_errors == []
+        p.context.close()
+    assert time.time() - t0 < RUN_TIMEOUT / 1000

@@ -1,0 +1,362 @@
+"""Dashboard components without a browser: build the app, set parameters, trigger runs, assert on state.
+
+The real engine runs (no mocks), on the study case shortened to 3 s of simulated time with 1 s discarded,
+and with few sweep points, so each run takes a second or two. Physics is not judged here (the engine's
+tests do that): these tests check that the dashboard asks the engine the right questions, shows the
+answers in the right units, and keeps its state when the user makes a mistake.
+"""
+from __future__ import annotations
+
+import io
+import json
+import threading
+import time
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from dashboard import exports, plots, runs
+from dashboard import units as U
+from dashboard.app import App
+from engine.case import parse_case
+from engine.survey_io import MAX_SURVEY_BYTES
+
+HERE = Path(__file__).resolve().parent
+SURVEYS = HERE / "data" / "surveys"
+DASH_DATA = HERE / "data" / "dashboard"
+QUICK = {"numerics.transient": 1.0, "numerics.duration": 3.0}
+GOOD_SURVEYS = ["mwd_contractor_m.csv", "compass_survey_report_ft.csv", "gyro_units_row.tsv",
+                "semicolon_decimal_comma.csv", "survey_title_block.xlsx", "survey_whitespace.txt", "survey_las20.las"]
+
+
+def quick_app() -> App:
+    """The app on the study case, with short runs and few sweep points (4 placements, 3 frequencies)."""
+    app = App()
+    assert app.session.update(QUICK), app.session.alert
+    app.placement_settings.param.update(start=75.0, stop=300.0, count=4)
+    app.sweep_settings.key = "oscillator.frequency"  # choosing a key resets the range: set the range after
+    app.sweep_settings.param.update(start=12.0, stop=20.0, count=3)
+    return app
+
+
+@pytest.fixture
+def app():
+    runs.RESULTS.clear()
+    return quick_app()
+
+
+@pytest.fixture(scope="module")
+def ran_app():
+    """An app after one Run (shared by the read-only tests below)."""
+    runs.RESULTS.clear()
+    a = quick_app()
+    assert a.run(blocking=True)
+    assert a.runner.status.startswith("Done"), a.runner.status
+    return a
+
+
+# ------------------------------------------------------------------------------------------ building, units
+def test_app_builds_on_the_study_case_ready_to_run():
+    """The app opens on the shipped study case: its trajectory, static profile and a template exist, with no
+    results and no error message yet."""
+    a = App()
+    template = a.template()
+    assert template is not None
+    s = a.session
+    assert "Study well" in s.case.name
+    assert s.trajectory.md[-1] == pytest.approx(4434.0)
+    assert s.profile.hookload > 0
+    assert s.detf is None and s.placement is None and s.alert == ""
+    assert a.oscillator.distance == pytest.approx(201.0)
+    assert a.runner.status.startswith("Ready")
+
+
+def test_unit_switch_converts_the_display_and_keeps_the_case_si(app):
+    """Switching to field units shows 201 m as 659.45 ft and 20 kN as 4.496 klbf, relabels the inputs,
+    and leaves the case (SI) untouched; editing in field units stores SI."""
+    key = app.session.case.key
+    app.session.units = "field"
+    assert app.oscillator.distance == pytest.approx(201 / 0.3048)
+    assert app.oscillator.force == pytest.approx(20.0 * 0.224809, rel=1e-5)
+    assert "(ft)" in app.oscillator.param.distance.label
+    assert "(ppg)" in app.operation.param.mud_density.label
+    assert app.session.case.key == key
+    app.oscillator.distance = 500.0  # ft
+    assert app.session.case.oscillator.distance_from_bit == pytest.approx(152.4)
+    app.session.units = "si"
+    assert app.oscillator.distance == pytest.approx(152.4)
+
+
+def test_display_factors_round_trip():
+    """Every display unit converts to SI and back exactly (to 1e-12), and the known factors hold."""
+    for dim in U.DISPLAY:
+        for system in U.SYSTEMS:
+            assert U.from_display(U.to_display(123.456, dim, system), dim, system) == pytest.approx(123.456, rel=1e-10)
+    assert U.factor("length", "field") == pytest.approx(1 / 0.3048)
+    assert U.factor("density", "field") == pytest.approx(1 / 119.826, rel=1e-4)  # ppg
+    assert U.factor("dls", "si") == pytest.approx(np.degrees(1) * 30)
+
+
+def test_edit_is_applied_in_si_and_a_bad_value_keeps_the_case(app):
+    """26 kN typed in the force box becomes 26000 N in the case. A placement beyond the string (30 km) is
+    refused with the engine's message naming the key, the case is kept and the box snaps back."""
+    app.oscillator.force = 26.0
+    assert app.session.case.oscillator.force_amplitude == pytest.approx(26000.0)
+    key = app.session.case.key
+    app.oscillator.distance = 30000.0
+    assert app.session.case.key == key
+    assert app.session.alert_kind == "danger"
+    assert "oscillator.distance_from_bit" in app.session.alert
+    assert app.oscillator.distance == pytest.approx(201.0)
+
+
+def test_transient_longer_than_duration_is_refused(app):
+    """The engine's cross-check (transient < duration) reaches the user as a message; nothing changes."""
+    app.operation.transient = 10.0
+    assert "numerics.transient" in app.session.alert
+    assert app.session.case.numerics.transient == pytest.approx(1.0)
+    assert app.operation.transient == pytest.approx(1.0)
+
+
+# ------------------------------------------------------------------------------------------ runs
+def test_run_produces_all_four_plot_families(ran_app):
+    """One Run gives the WOB comparison, the placement sweep (with overlay and recommendation) and the
+    parameter sweep; with the static profile, all four plot families have data."""
+    s = ran_app.session
+    assert s.detf is not None and np.isfinite(s.detf.value)
+    assert len(s.detf.tool.time) == 600  # 3 s at 5 ms
+    assert list(s.placement.table["value"]) == pytest.approx([75.0, 150.0, 225.0, 300.0])
+    assert s.placement.recommendation["distance_m"] >= 75.0
+    assert s.placement.overlay["peaks_m"]
+    assert list(s.sweep.table["value"]) == pytest.approx([12.0, 16.0, 20.0])
+    assert s.profile.md.size > 100
+    wob = plots.wob_series(s.detf, "si", transient=1.0)
+    curves = [el for el in wob if type(el).__name__ == "Curve"]
+    assert {c.label for c in curves} == {"with tool", "without tool"}
+    tool = next(c for c in curves if c.label == "with tool")
+    assert tool.dimension_values("wob").max() == pytest.approx(s.detf.tool.wob.max() / 1e3)
+    place = plots.placement(s.placement, "field")
+    assert any(type(el).__name__ == "ErrorBars" for el in place)
+    assert any(type(el).__name__ == "VLine" for el in place)
+    # The live plots received the results: the DynamicMap's current frame is the WOB overlay.
+    frame = ran_app.results.wob.dmap[()]
+    assert any(getattr(el, "label", "") == "with tool" for el in frame)
+
+
+def test_rerun_of_an_unchanged_case_is_served_from_the_cache(ran_app):
+    """Re-running the same case takes no engine run: every job is a cache hit (well under a second)."""
+    hits = runs.RESULTS.hits
+    t0 = time.perf_counter()
+    assert ran_app.run(blocking=True)
+    assert time.perf_counter() - t0 < 0.5
+    assert runs.RESULTS.hits >= hits + 3
+    assert "from cache" in ran_app.runner.status
+
+
+def test_background_run_reports_progress_and_finishes(app):
+    """Run without blocking: the runner is busy in a thread, reports intermediate progress, and ends with
+    results and 100 %."""
+    seen = []
+    app.runner.param.watch(lambda e: seen.append(e.new), "progress")
+    assert app.run()
+    assert app.runner.running
+    assert app.runner.wait(120)
+    assert not app.runner.running and app.runner.progress == 100
+    assert app.session.placement is not None
+    assert any(0 < p < 100 for p in seen), seen
+    assert "run" in app.runner.status or app.runner.status.startswith("Done")
+
+
+def test_cancel_stops_the_run_and_keeps_previous_results(ran_app):
+    """Cancel during a (new) run: the run stops, the message says so, and the old results stay."""
+    a = ran_app
+    old = a.session.placement
+    a.session.update({"oscillator.force_amplitude": 31000.0, "numerics.duration": 6.0})
+    assert a.run()
+    time.sleep(0.3)
+    a.runner.cancel()
+    assert a.runner.wait(60)
+    assert "cancelled" in a.runner.status.lower()
+    assert a.session.placement is old
+    a.session.update({"oscillator.force_amplitude": 20000.0, "numerics.duration": 3.0})
+
+
+def test_a_second_run_while_running_is_refused(app):
+    """Pressing Run twice does not start two runs: the second is refused with a message."""
+    assert app.run()
+    assert not app.run()
+    assert "in progress" in app.session.alert
+    app.runner.cancel()
+    app.runner.wait(60)
+
+
+def test_two_sessions_run_at_once():
+    """Two sessions (two apps) run their studies in parallel threads and both finish: nothing global blocks."""
+    runs.RESULTS.clear()
+    a, b = quick_app(), quick_app()
+    b.session.update({"oscillator.frequency": 18.0})
+    assert a.run() and b.run()
+    assert a.runner.running and b.runner.running
+    assert a.runner.wait(180) and b.runner.wait(180)
+    assert a.session.placement is not None and b.session.placement is not None
+    assert a.session.detf.value != b.session.detf.value
+
+
+def test_parameter_sweep_with_a_family_of_curves(app):
+    """Sweep frequency for two stiffnesses (20 and 40 MN/m): the table has one row per (stiffness, value)
+    and the plot one curve per stiffness."""
+    app.sweep_settings.param.update(start=14.0, stop=18.0, count=2, series_key="oscillator.shock_tool_stiffness",
+                                    series_values="20, 40")
+    assert app.run_sweep(blocking=True)
+    t = app.session.sweep.table
+    assert sorted(set(t["series"])) == pytest.approx([2e7, 4e7])
+    assert len(t) == 4
+    curves = [el for el in plots.sweep_curve(app.session.sweep) if type(el).__name__ == "Curve"]
+    assert len(curves) == 2 and "20 MN/m" in curves[0].label
+
+
+def test_bad_sweep_settings_give_a_message(app):
+    app.sweep_settings.param.update(series_key="oscillator.shock_tool_stiffness", series_values="twenty")
+    assert not app.run_sweep(blocking=True)
+    assert "not a list of numbers" in app.session.alert
+
+
+# ------------------------------------------------------------------------------------------ uploads, case file
+@pytest.mark.parametrize("name", GOOD_SURVEYS)
+def test_good_survey_exports_upload(app, name):
+    """Each planning-package / contractor export in tests/data/surveys replaces the trajectory (bit depth
+    kept), and the preview table shows its stations."""
+    data = (SURVEYS / name).read_bytes()
+    assert app.session.upload_survey(data, name), app.session.alert
+    s = app.session
+    assert s.survey_source == name
+    assert s.alert_kind == "success"
+    assert s.trajectory.md[-1] <= s.case.bit_depth
+    assert len(app.trajectory.table.value) == len(s.trajectory.md)
+
+
+def test_upload_through_the_widget_decodes_text(app):
+    """The file dropper hands text files over as str: the view re-encodes them for the reader."""
+    text = (SURVEYS / "mwd_contractor_m.csv").read_text()
+    app.trajectory._on_upload(SimpleNamespace(new={"mwd_contractor_m.csv": text}))
+    assert app.session.survey_source == "mwd_contractor_m.csv"
+
+
+@pytest.mark.parametrize("name, words", [("bad_non_numeric_inc.csv", ["line", "Inc"]),
+                                         ("bad_no_md_column.csv", ["measured depth"]),
+                                         ("bad_single_row.csv", ["two stations"]),
+                                         ("md_not_increasing.csv", ["row", "MD"])])
+def test_bad_survey_is_refused_and_the_previous_trajectory_stays(app, name, words):
+    """A bad file gets a message naming the row or column; the trajectory and case are unchanged."""
+    path = SURVEYS / name if (SURVEYS / name).exists() else DASH_DATA / name
+    before = app.session.case.key, app.session.trajectory
+    assert not app.session.upload_survey(path.read_bytes(), name)
+    assert (app.session.case.key, app.session.trajectory) == before
+    assert app.session.alert_kind == "danger"
+    assert "previous trajectory kept" in app.session.alert
+    for w in words:
+        assert w.lower() in app.session.alert.lower(), app.session.alert
+
+
+def test_oversized_upload_is_refused_with_a_message(app):
+    """A file beyond MAX_SURVEY_BYTES is refused with its size and the limit in the message."""
+    big = b"MD,Inc,Azi\n" + b"0,0,0\n" * (MAX_SURVEY_BYTES // 6 + 10)
+    key = app.session.case.key
+    assert not app.session.upload_survey(big, "huge.csv")
+    assert "MB" in app.session.alert and app.session.case.key == key
+
+
+def test_case_file_round_trip(app):
+    """Save case -> open case gives the same case (same content hash); the file is the engine's format."""
+    app.session.update({"oscillator.frequency": 18.0})
+    data = app.session.case_bytes()
+    assert parse_case(json.loads(data)).key == app.session.case.key
+    other = App()
+    assert other.session.load_case_bytes(data, "saved.json"), other.session.alert
+    assert other.session.case.key == app.session.case.key
+    assert other.oscillator.frequency == pytest.approx(18.0)
+
+
+def test_bad_case_file_is_refused(app):
+    key = app.session.case.key
+    assert not app.session.load_case_bytes(b"{not json", "broken.json")
+    assert "not a JSON case file" in app.session.alert
+    doc = json.loads(app.session.case_bytes())
+    doc["mud"]["density"] = "99 kg"
+    assert not app.session.load_case_bytes(json.dumps(doc).encode(), "wrong.json")
+    assert "mud.density" in app.session.alert and app.session.case.key == key
+
+
+# ------------------------------------------------------------------------------------------ string table
+def test_string_table_edits(app):
+    """Editing joints of the 5" DP row changes its length; a string too long for the hole is refused and
+    the table shows the case again; inserting a library component and removing it work."""
+    view = app.string
+    cols = view.table.value.columns
+    joints_col = next(c for c in cols if c == "Joints")
+    view._on_edit(SimpleNamespace(column=joints_col, row=1, value=200, old=246))
+    assert app.session.case.document["string"][1]["joints"] == 200
+    key = app.session.case.key
+    view._on_edit(SimpleNamespace(column=joints_col, row=1, value=900, old=200))
+    assert app.session.case.key == key and "string" in app.session.alert
+    assert view.table.value.iloc[1]["Joints"] == 200
+    n = len(app.session.case.string)
+    assert view.insert("6.75in MWD collar", 0)
+    assert app.session.case.string[1].name == "6.75in MWD collar"
+    assert view.remove(1) and len(app.session.case.string) == n
+    assert "Total length" in view.totals.object
+
+
+# ------------------------------------------------------------------------------------------ exports
+@pytest.mark.parametrize("name", list(exports.PLOTS))
+def test_exports_are_valid_files(ran_app, name):
+    """Each plot exports as PNG (magic bytes), SVG (parses as XML), standalone HTML (with bokeh inline)
+    and CSV (parses with pandas, units in the header)."""
+    s = ran_app.session
+    png = exports.export(name, "png", s)
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000
+    root = ET.fromstring(exports.export(name, "svg", s))
+    assert root.tag.endswith("svg")
+    page = exports.export(name, "html", s).decode()
+    assert "<html" in page.lower() and "Bokeh" in page and "cdn.bokeh.org" not in page
+    frame = pd.read_csv(io.BytesIO(exports.export(name, "csv", s)))
+    assert len(frame) > 0 and frame.notna().all().all()
+
+
+def test_csv_is_in_display_units(ran_app):
+    s = ran_app.session
+    s.units = "field"
+    try:
+        frame = pd.read_csv(io.BytesIO(exports.export("placement", "csv", s)))
+        assert "Distance from bit (ft)" in frame.columns and "DETF (klbf)" in frame.columns
+        assert frame["Distance from bit (ft)"].iloc[0] == pytest.approx(75 / 0.3048)
+    finally:
+        s.units = "si"
+
+
+def test_export_before_a_run_says_so(app):
+    with pytest.raises(Exception, match="press Run"):
+        exports.export("wob", "png", app.session)
+    data = app.results.__panel__()  # the view builds without results
+    assert data is not None
+
+
+def test_report_is_one_printable_page_with_the_answer(ran_app):
+    """The report names the recommendation, embeds the placement and WOB plots as SVG and lists the case."""
+    page = exports.report_html(ran_app.session).decode()
+    assert "Recommended placement" in page and page.count("<svg") >= 2
+    assert "@media print" in page and "Shock-tool stiffness" in page and "5in HWDP" in page
+    ET.fromstring(page[page.index("<svg"):page.index("</svg>") + 6])
+
+
+def test_decimation_keeps_the_extremes():
+    """Min-max decimation of 100 000 samples to 2 000 keeps the global max and min exactly."""
+    t = np.linspace(0, 10, 100_000)
+    y = np.sin(2 * np.pi * 15 * t) + 0.01 * t
+    x2, y2 = plots.decimate(t, y, 2000)
+    assert len(x2) <= 2000 and y2.max() == y.max() and y2.min() == y.min()
+    assert np.all(np.diff(x2) > 0)
