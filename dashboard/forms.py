@@ -48,8 +48,8 @@ class QuantityForm(pn.viewable.Viewer):
         self._syncing = False
         self._relabel()
         self._pull()
-        session.param.watch(lambda e: self._pull(), "case")
-        session.param.watch(lambda e: (self._relabel(), self._pull()), "units")
+        session.param.watch(lambda *e: self._pull(), "case")
+        session.param.watch(lambda *e: (self._relabel(), self._pull()), "units")
         if self.FIELDS:
             self.param.watch(self._on_edit, list(self.FIELDS))
 
@@ -109,6 +109,7 @@ class QuantityForm(pn.viewable.Viewer):
     def widget(self, name: str, **kw):
         """The widget of parameter `name` (FloatInput for numbers, radio buttons for choices)."""
         p = self.param[name]
+        kw.setdefault("css_classes", [f"detf-{name.replace('_', '-')}"])  # a stable hook for browser tests
         if isinstance(p, param.Selector):
             return pn.widgets.Select.from_param(p, **kw)
         if isinstance(p, param.Boolean):

@@ -33,7 +33,7 @@ class OscillatorView(QuantityForm):
     def __init__(self, session, **params):
         super().__init__(session, **params)
         self._info = pn.pane.Markdown(self._wave_text(), margin=(0, 10))
-        session.param.watch(lambda e: setattr(self._info, "object", self._wave_text()), ["case", "units"])
+        session.param.watch(lambda *e: setattr(self._info, "object", self._wave_text()), ["case", "units"])
 
     def _wave_text(self) -> str:
         from engine.study import quarter_wave_lines
@@ -76,16 +76,16 @@ class SweepSettings(pn.viewable.Viewer):
     series_key = param.Selector(default="none", objects=["none"], doc="Optional second parameter: one curve per value.")
     series_values = param.String(default="", doc="Values of the second parameter, comma-separated, display units.")
 
-    def __init__(self, session, keys, **params):
+    def __init__(self, session, keys, prefix="sweep", **params):
         from dashboard.state import QUANTITIES, SWEEPABLE
 
         self._quantities, self._sweepable = QUANTITIES, SWEEPABLE
         super().__init__(**params)
         self.session = session
+        self._prefix = prefix  # css class prefix: a stable hook for browser tests
         self.param.key.objects = {QUANTITIES[k][0]: k for k in keys}
         self.param.series_key.objects = {"none": "none", **{QUANTITIES[k][0]: k for k in SWEEPABLE}}
-        if self.key not in keys:
-            self.key = keys[0]
+        self.key = keys[0]
         self._units = session.units
         self._reset_range()
         session.param.watch(self._on_units, "units")
@@ -153,11 +153,13 @@ class SweepSettings(pn.viewable.Viewer):
 
     def __panel__(self):
         widgets = []
+        css = lambda name: [f"detf-{self._prefix}-{name}"]  # noqa: E731
         if len(self.param.key.objects) > 1:
-            widgets.append(pn.widgets.Select.from_param(self.param.key, name="Parameter"))
-        widgets += [pn.Row(pn.widgets.FloatInput.from_param(self.param.start, width=110),
-                           pn.widgets.FloatInput.from_param(self.param.stop, width=110),
-                           pn.widgets.IntInput.from_param(self.param.count, width=80, name="Points")),
-                    pn.widgets.Select.from_param(self.param.series_key, name="Second parameter (curve family)"),
+            widgets.append(pn.widgets.Select.from_param(self.param.key, label="Parameter", css_classes=css("key")))
+        widgets += [pn.Row(pn.widgets.FloatInput.from_param(self.param.start, width=110, css_classes=css("start")),
+                           pn.widgets.FloatInput.from_param(self.param.stop, width=110, css_classes=css("stop")),
+                           pn.widgets.IntInput.from_param(self.param.count, width=80, label="Points",
+                                                          css_classes=css("count"))),
+                    pn.widgets.Select.from_param(self.param.series_key, label="Second parameter (curve family)"),
                     pn.widgets.TextInput.from_param(self.param.series_values, placeholder="e.g. 20, 40")]
         return pn.Column(*widgets, sizing_mode="stretch_width")

@@ -1,0 +1,171 @@
+"""The app: a session model, its views, the runner, and the template that lays them out.
+
+    App()            build everything for one session (no server needed; tests use this)
+    App().run()      the Run button: DETF at the current placement + placement sweep + parameter sweep
+    App().run_sweep() the Sweep button: the parameter sweep only
+    build()          the servable template (what `dashboard/main.py` serves)
+"""
+from __future__ import annotations
+
+import io
+
+import panel as pn
+
+from dashboard import exports, runs
+from dashboard.oscillator_view import OscillatorView, SweepSettings
+from dashboard.operation_view import OperationView
+from dashboard.results_view import ProfileView, ResultsView, SweepView
+from dashboard.state import QUANTITIES, SWEEPABLE, Session
+from dashboard.string_view import StringView
+from dashboard.trajectory_view import TrajectoryView
+
+TITLE = "DETF · hydraulic oscillator placement"
+RESULTS_TAB = 0
+
+
+class App(pn.viewable.Viewer):
+    """All the parts of one session's dashboard."""
+
+    def __init__(self, case=None, **params):
+        super().__init__(**params)
+        self.session = s = Session(case)
+        self.runner = runs.Runner(s)
+        self.trajectory = TrajectoryView(s)
+        self.string = StringView(s)
+        self.oscillator = OscillatorView(s)
+        self.operation = OperationView(s)
+        self.placement_settings = SweepSettings(s, ["oscillator.distance_from_bit"], prefix="placement")
+        self.sweep_settings = SweepSettings(s, [k for k in SWEEPABLE if k != "oscillator.distance_from_bit"]
+                                            + ["oscillator.distance_from_bit"])
+        self.results = ResultsView(s)
+        self.profile = ProfileView(s)
+
+        self.run_button = pn.widgets.Button(label="Run", color="primary", height=44,
+                                            sizing_mode="stretch_width", disabled=self.runner.param.running)
+        self.sweep_button = pn.widgets.Button(label="Sweep", color="primary",
+                                              disabled=self.runner.param.running, width=120)
+        self.cancel_button = pn.widgets.Button(label="Cancel", color="warning",
+                                               disabled=self.runner.param.running.rx.not_(), height=44, width=110)
+        self.run_button.on_click(lambda e: self.run())
+        self.sweep_button.on_click(lambda e: self.run_sweep())
+        self.cancel_button.on_click(lambda e: self.runner.cancel())
+        self.sweeps = SweepView(s, self.sweep_settings, self.sweep_button)
+
+        self.case_upload = pn.widgets.FileInput(accept=".json", sizing_mode="stretch_width", label="Open case")
+        self.case_upload.param.watch(self._on_case_upload, "value")
+        self.case_download = pn.widgets.FileDownload(
+            callback=lambda: io.BytesIO(s.case_bytes()), filename="detf_case.json", label="Save case (JSON)",
+            color="default", sizing_mode="stretch_width")
+        self.report_download = pn.widgets.FileDownload(
+            callback=self._report, filename="detf_report.html", label="One-page report (HTML)",
+            color="success", sizing_mode="stretch_width")
+        self.reset_button = pn.widgets.Button(label="Back to the study case", color="light",
+                                              sizing_mode="stretch_width")
+        self.reset_button.on_click(lambda e: self.reset())
+        self.tabs = None
+
+    # ------------------------------------------------------------------ actions
+    def _specs(self):
+        try:
+            return self.placement_settings.spec(), self.sweep_settings.spec()
+        except ValueError as exc:
+            self.session.notify("danger", f"Not run: {exc}")
+            return None
+
+    def run(self, blocking: bool = False) -> bool:
+        """DETF at the current placement, then the placement sweep, then the parameter sweep."""
+        specs = self._specs()
+        if specs is None:
+            return False
+        place, sweep = specs
+        case = self.session.case
+        label = QUANTITIES[sweep["key"]][0]
+        jobs = [runs.detf_job(case), runs.sweep_job(case, place, "placement", "Placement sweep"),
+                runs.sweep_job(case, sweep, "sweep", f"{label} sweep")]
+        if self.tabs is not None:
+            self.tabs.active = RESULTS_TAB
+        return self.runner.start(jobs, blocking=blocking)
+
+    def run_sweep(self, blocking: bool = False) -> bool:
+        specs = self._specs()
+        if specs is None:
+            return False
+        sweep = specs[1]
+        return self.runner.start([runs.sweep_job(self.session.case, sweep, "sweep",
+                                                 f"{QUANTITIES[sweep['key']][0]} sweep")], blocking=blocking)
+
+    def reset(self) -> None:
+        from engine.case import load_case
+        from dashboard.state import STUDY_CASE
+
+        s = self.session
+        s._accept(load_case(STUDY_CASE))
+        s.survey_source = "study case (reconstructed profile)"
+        s.notify("info", "Study case restored.")
+
+    def _on_case_upload(self, event):
+        if event.new:
+            self.session.load_case_bytes(event.new, self.case_upload.filename or "case.json")
+
+    def _report(self):
+        self.report_download.filename = exports.filename("report", "html", self.session)
+        return io.BytesIO(exports.report_html(self.session))
+
+    # ------------------------------------------------------------------ layout
+    def sidebar(self):
+        s, r = self.session, self.runner
+        units = pn.widgets.RadioButtonGroup.from_param(s.param.units, options={"SI (m, kN)": "si",
+                                                                                "Field (ft, klbf)": "field"},
+                                                       color="primary", variant="outline",
+                                                       sizing_mode="stretch_width", name="Units")
+        return [
+            pn.pane.Markdown("**Units**", margin=(0, 10)), units,
+            pn.Row(self.run_button, self.cancel_button, sizing_mode="stretch_width"),
+            pn.indicators.Progress(value=r.param.progress, max=100, sizing_mode="stretch_width", height=16,
+                                   bar_color="primary"),
+            pn.pane.Markdown(r.param.status, sizing_mode="stretch_width", margin=(0, 10), name="status"),
+            pn.layout.Divider(),
+            pn.pane.Markdown("**Case file** (the engine's JSON)", margin=(0, 10)),
+            self.case_download, self.case_upload, self.reset_button,
+            pn.layout.Divider(),
+            pn.pane.Markdown("**For the well plan**", margin=(0, 10)), self.report_download,
+            pn.pane.Markdown("Each plot has its own Export button (PNG, SVG, HTML, CSV).",
+                             margin=(0, 10), styles={"font-size": "0.85em", "color": "#666"}),
+        ]
+
+    def main(self):
+        s = self.session
+        alert = pn.pane.Alert(s.alert, alert_type=s.alert_kind, visible=bool(s.alert), sizing_mode="stretch_width",
+                              name="alert", css_classes=["detf-alert"])
+
+        def show(*events):
+            alert.param.update(object=s.alert, alert_type=s.alert_kind, visible=bool(s.alert))
+        s.param.watch(show, ["alert", "alert_kind"])
+        placement = pn.Column(pn.pane.Markdown("#### Placement sweep (Run)", margin=(0, 10)),
+                              self.placement_settings, sizing_mode="stretch_width")
+        self.tabs = pn.Tabs(
+            ("Results", self.results),
+            ("Trajectory", self.trajectory),
+            ("String", self.string),
+            ("Oscillator & operation", pn.Row(pn.Column(self.oscillator, placement, width=380),
+                                              pn.Column(self.operation, width=420), sizing_mode="stretch_width")),
+            ("Parameter sweep", self.sweeps),
+            ("Static profile", self.profile),
+            dynamic=True, sizing_mode="stretch_width")
+        return [alert, self.tabs]
+
+    def template(self):
+        # Bootstrap: every asset is served by Panel itself (the Fast templates fetch a Google font), so the
+        # page works on a rig-site laptop with no internet and the console stays clean.
+        return pn.template.BootstrapTemplate(
+            title=TITLE, sidebar=self.sidebar(), main=self.main(), sidebar_width=330,
+            header_background="#3f3a73")
+
+    def __panel__(self):
+        return pn.Row(pn.Column(*self.sidebar(), width=330), pn.Column(*self.main(), sizing_mode="stretch_width"))
+
+
+def build():
+    """The servable app for one session."""
+    pn.extension("tabulator", "filedropper", sizing_mode="stretch_width", notifications=False)
+    return App().template()

@@ -1,0 +1,314 @@
+"""Plots as pure functions: engine results in, HoloViews objects out (no widgets, no session).
+
+Every function takes the unit system ("si" / "field") and the backend: "bokeh" for the app and the HTML
+exports, "matplotlib" for the PNG/SVG exports (rendered headless, no browser). Values are converted to
+display units here; the engine's results stay SI. A function given no result returns a placeholder with a
+hint, so a DynamicMap can show it before the first run.
+"""
+from __future__ import annotations
+
+import holoviews as hv
+import holoviews.plotting.bokeh  # noqa: F401  (registers the bokeh options)
+import numpy as np
+
+from dashboard import units as U
+
+TOOL, BASE, ACCENT, PEAK, DIP, GREY = "#d95f02", "#1b9e77", "#7570b3", "#1a9850", "#d73027", "#999999"
+PALETTE = ["#d95f02", "#7570b3", "#1b9e77", "#e7298a", "#66a61e", "#e6ab02"]
+STRING_COLORS = ["#4c72b0", "#8da0cb", "#66c2a5", "#a6d854", "#b3b3b3", "#e5c494", "#80b1d3"]
+HEIGHT = 340
+
+
+def _opts(backend, common=None, bokeh=None, mpl=None):
+    kw = dict(common or {})
+    kw.update((bokeh if backend == "bokeh" else mpl) or {})
+    kw["backend"] = backend
+    return kw
+
+
+def _axis_label(dim) -> str:
+    if isinstance(dim, str):
+        return dim
+    return dim.pprint_label
+
+
+def _frame_opts(backend, title="", framewise=True, height=HEIGHT, legend=True, x=None, y=None,
+                legend_position="top_right", **extra):
+    """Figure-level options of an overlay; x, y: dimensions naming the axes (the first element of an
+    overlay, often a span or a text, would otherwise name them)."""
+    if x is not None:
+        extra["xlabel"] = _axis_label(x)
+    if y is not None:
+        extra["ylabel"] = _axis_label(y)
+    return _opts(backend, dict(title=title, show_grid=True, **extra),
+                 bokeh=dict(responsive=True, height=height, framewise=framewise, toolbar="above",
+                            active_tools=["box_zoom"], **({"legend_position": legend_position} if legend else {})),
+                 mpl=dict(fig_inches=(9, 4.2), aspect=2.1, fontscale=1.1,
+                          **({"legend_position": "best"} if legend else {})))
+
+
+def _line(backend, color, dash="solid", width=2, alpha=1.0):
+    return _opts(backend, dict(color=color, alpha=alpha),
+                 bokeh=dict(line_width=width, line_dash=dash),
+                 mpl=dict(linewidth=width * 0.7, linestyle={"solid": "-", "dashed": "--", "dotted": ":",
+                                                           "dashdot": "-."}[dash]))
+
+
+def _vline(x, backend, color, dash="dashed", width=1.5, alpha=0.8):
+    return hv.VLine(x).opts(**_line(backend, color, dash, width, alpha))
+
+
+def _span(lo, hi, backend, color=GREY, alpha=0.15):
+    return hv.VSpan(lo, hi).opts(**_opts(backend, dict(alpha=alpha), bokeh=dict(color=color, line_alpha=0),
+                                         mpl=dict(facecolor=color, edgecolor="none")))
+
+
+def _text(x, y, text, backend, color="black", size=10, halign="left", valign="bottom"):
+    return hv.Text(x, y, text, halign=halign, valign=valign).opts(
+        **_opts(backend, dict(color=color), bokeh=dict(text_font_size=f"{size}pt"), mpl=dict(fontsize=size)))
+
+
+def placeholder(hint: str, backend="bokeh", x="x", y="y", title=""):
+    """An empty plot with a hint in the middle (before the first run)."""
+    return (hv.Curve([], x, y) * _text(0.5, 0.5, hint, backend, color=GREY, size=12, halign="center",
+                                       valign="center")).opts(**_frame_opts(backend, title, legend=False, x=x, y=y))
+
+
+def decimate(x, y, max_points: int):
+    """Min-max decimation: keeps each bucket's extremes (in time order), so peaks of an oscillating WOB
+    survive; returns the arrays unchanged when they are short enough."""
+    x, y = np.asarray(x), np.asarray(y)
+    n = len(x)
+    if n <= max_points or max_points < 4:
+        return x, y
+    buckets = max_points // 2
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    idx = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        if b <= a:
+            continue
+        seg = y[a:b]
+        i, j = a + int(np.argmin(seg)), a + int(np.argmax(seg))
+        idx.extend(sorted((i, j)))
+    idx = np.unique(idx)
+    return x[idx], y[idx]
+
+
+# ------------------------------------------------------------------------------------------------- results
+def wob_series(detf, system="si", backend="bokeh", transient=None, max_points=3000, framewise=True):
+    """WOB(t) with and without the tool, their means after the start-up, and the DETF between them."""
+    fu = U.label("force", system)
+    t_dim, w_dim = hv.Dimension("time", label="Time", unit="s"), hv.Dimension("wob", label="WOB", unit=fu)
+    title = "WOB at the bit, with and without the oscillator"
+    if detf is None:
+        return placeholder("Press Run to simulate", backend, t_dim, w_dim, title)
+    f = U.factor("force", system)
+    base_t, base_w = decimate(detf.baseline.time, detf.baseline.wob * f, max_points)
+    tool_t, tool_w = decimate(detf.tool.time, detf.tool.wob * f, max_points)
+    m_tool, m_base = detf.tool.mean_wob * f, detf.baseline.mean_wob * f
+    value, err = detf.value * f, detf.error * f
+    t_end = float(detf.tool.time[-1])
+    parts = []
+    if transient:
+        parts.append(_span(0, transient, backend))
+        parts.append(_text(transient / 2, max(base_w.max(), tool_w.max()), "start-up\n(discarded)", backend,
+                           color=GREY, size=9, halign="center", valign="top"))
+    parts += [
+        hv.Curve((base_t, base_w), t_dim, w_dim, label="without tool").opts(**_line(backend, BASE, width=1.2)),
+        hv.Curve((tool_t, tool_w), t_dim, w_dim, label="with tool").opts(**_line(backend, TOOL, width=1.2, alpha=0.85)),
+        hv.HLine(m_base).opts(**_line(backend, BASE, "dashed", 2.5)),
+        hv.HLine(m_tool).opts(**_line(backend, TOOL, "dashed", 2.5)),
+        _text(transient or 0.0, m_tool, f" mean with tool {m_tool:.1f} {fu}", backend, color=TOOL),
+        _text(transient or 0.0, m_base, f" mean without {m_base:.1f} {fu}", backend, color=BASE, valign="top"),
+    ]
+    arrow_x = t_end * 0.5 if not transient else transient + (t_end - transient) * 0.5
+    parts.append(hv.Segments([(arrow_x, m_base, arrow_x, m_tool)]).opts(
+        **_opts(backend, dict(color=ACCENT), bokeh=dict(line_width=3), mpl=dict(linewidth=2.5))))
+    parts.append(_text(arrow_x, (m_base + m_tool) / 2, f"  DETF {value:+.2f} ± {err:.2f} {fu}", backend,
+                       color=ACCENT, size=11, valign="center"))
+    return hv.Overlay(parts).opts(**_frame_opts(backend, f"{title}: DETF = {value:.2f} ± {err:.2f} {fu}",
+                                                framewise, legend=True, x=t_dim, y=w_dim,
+                                                legend_position="bottom_right"))
+
+
+def placement(sweep, system="si", backend="bokeh", framewise=True, current=None):
+    """DETF versus distance from bit with error bars, ¼λ/½λ lines, the 75 m limit and the recommendation."""
+    lu, fu = U.label("length", system), U.label("force", system)
+    x_dim = hv.Dimension("distance", label="Distance from bit", unit=lu)
+    y_dim = hv.Dimension("detf", label="DETF", unit=fu)
+    title = "DETF versus oscillator placement"
+    if sweep is None:
+        return placeholder("Press Run to sweep the placement", backend, x_dim, y_dim, title)
+    from engine.study import MIN_DISTANCE_FROM_BIT
+
+    fl, ff = U.factor("length", system), U.factor("force", system)
+    table = sweep.table
+    parts = [_span(0, MIN_DISTANCE_FROM_BIT * fl, backend, color=DIP, alpha=0.08)]
+    ov = sweep.overlay or {}
+    for n, d in enumerate(ov.get("peaks_m", [])):
+        parts.append(_vline(d * fl, backend, PEAK, "dashed"))
+    for d in ov.get("dips_m", []):
+        parts.append(_vline(d * fl, backend, DIP, "dotted"))
+    y_top = float((table["detf_N"] + table["detf_err_N"]).max() * ff)
+    y_bot = float((table["detf_N"] - table["detf_err_N"]).min() * ff)
+    for n, d in enumerate(ov.get("peaks_m", [])):
+        parts.append(_text(d * fl, y_bot, f" {2 * n + 1}/4 λ", backend, color=PEAK, size=9))
+    for n, d in enumerate(ov.get("dips_m", [])):
+        half = n + 1  # dips at whole multiples of ½λ: ½λ, λ, 3/2 λ, 2λ ...
+        label = "1/2 λ" if half == 1 else (f"{half // 2} λ" if half % 2 == 0 else f"{half}/2 λ")
+        parts.append(_text(d * fl, y_bot, f" {label.replace('1 λ', 'λ')}", backend, color=DIP, size=9))
+    parts.append(_text(MIN_DISTANCE_FROM_BIT * fl, y_top, f" ≥ {MIN_DISTANCE_FROM_BIT * fl:.0f} {lu} (MWD)", backend,
+                       color=DIP, size=9, valign="top"))
+    parts += _families(table, sweep, system, backend, x_dim, y_dim, fl, ff)
+    rec = sweep.recommendation
+    if rec:
+        rx, ry = rec["distance_m"] * fl, rec["detf_N"] * ff
+        parts.append(_vline(rx, backend, ACCENT, "solid", 3, 0.5))
+        parts.append(hv.Scatter([(rx, ry)], x_dim, y_dim, label="recommended").opts(
+            **_opts(backend, dict(color=ACCENT, marker="*"), bokeh=dict(size=22), mpl=dict(s=300))))
+        parts.append(_text(rx, ry, f"  recommended {rx:.0f} {lu}", backend, color=ACCENT, size=11))
+    if current is not None:
+        parts.append(_vline(current * fl, backend, "black", "dashdot", 1.5, 0.6))
+        parts.append(_text(current * fl, y_top, " current", backend, color="black", size=9, valign="top"))
+    lam = ov.get("wavelength_m")
+    sub = f" (λ = {lam * fl:.0f} {lu} at {ov.get('frequency_hz', 0):g} Hz)" if lam else ""
+    return hv.Overlay(parts).opts(**_frame_opts(backend, title + sub, framewise, x=x_dim, y=y_dim,
+                                                legend_position="bottom_right"))
+
+
+def _families(table, sweep, system, backend, x_dim, y_dim, fx, ff):
+    """One curve + error bars per series value (or one curve)."""
+    from dashboard.state import QUANTITIES
+
+    groups = [(None, table)] if "series" not in table else list(table.groupby("series", sort=False))
+    out = []
+    for i, (sv, g) in enumerate(groups):
+        g = g.sort_values("value")
+        x, y, e = g["value"].to_numpy() * fx, g["detf_N"].to_numpy() * ff, g["detf_err_N"].to_numpy() * ff
+        if sv is None:
+            label = "simulated DETF ± 1 s.e."
+        else:
+            text, dim, _ = QUANTITIES[sweep.series_key]
+            shown = U.to_display(float(sv), dim, system)
+            label = f"{text} {shown:.4g} {U.label(dim, system)}".strip()
+        color = PALETTE[i % len(PALETTE)]
+        out.append(hv.ErrorBars((x, y, e), x_dim, [y_dim, "err"]).opts(
+            **_opts(backend, dict(color=color), bokeh=dict(line_width=1.5), mpl=dict(linewidth=1.2))))
+        out.append(hv.Curve((x, y), x_dim, y_dim, label=label).opts(**_line(backend, color, width=2.5)))
+        out.append(hv.Scatter((x, y), x_dim, y_dim, label=label).opts(
+            **_opts(backend, dict(color=color), bokeh=dict(size=7, tools=["hover"]), mpl=dict(s=25))))
+    return out
+
+
+def sweep_curve(sweep, system="si", backend="bokeh", framewise=True):
+    """DETF versus any swept parameter, one curve per value of an optional second parameter."""
+    from dashboard.state import QUANTITIES
+
+    fu = U.label("force", system)
+    y_dim = hv.Dimension("detf", label="DETF", unit=fu)
+    if sweep is None:
+        return placeholder("Press Run (or Sweep) to sweep a parameter", backend, "value", y_dim,
+                           "DETF versus a parameter")
+    if sweep.key == "oscillator.distance_from_bit":
+        return placement(sweep, system, backend, framewise)
+    text, dim, _ = QUANTITIES[sweep.key]
+    x_dim = hv.Dimension("value", label=text, unit=U.label(dim, system) or None)
+    parts = [hv.HLine(0).opts(**_line(backend, GREY, "dotted", 1))]
+    parts += _families(sweep.table, sweep, system, backend, x_dim, y_dim, U.factor(dim, system),
+                       U.factor("force", system))
+    return hv.Overlay(parts).opts(**_frame_opts(backend, f"DETF versus {text.lower()}", framewise, x=x_dim,
+                                                y=y_dim))
+
+
+def static_profile(td, system="si", backend="bokeh", framewise=True, casing_shoe=None, tool_md=None):
+    """Tension and contact force along MD (static slack-off at the target WOB), sharing the MD axis."""
+    lu, fu, wu = U.label("length", system), U.label("force", system), U.label("force_per_length", system)
+    md = hv.Dimension("md", label="MD", unit=lu)
+    if td is None:
+        return placeholder("No static profile", backend, md, "tension")
+    fl, ff, fw = U.factor("length", system), U.factor("force", system), U.factor("force_per_length", system)
+    x = td.md * fl
+    tension = hv.Curve((x, td.tension * ff), md, hv.Dimension("tension", label="Tension", unit=fu),
+                       label="tension (+ pulls)").opts(**_line(backend, ACCENT))
+    contact = hv.Curve((x, td.contact * fw), md, hv.Dimension("contact", label="Contact force", unit=wu),
+                       label="contact force").opts(**_line(backend, TOOL))
+    zero = hv.HLine(0).opts(**_line(backend, GREY, "dotted", 1))
+    marks = []
+    if casing_shoe is not None:
+        marks.append(_vline(casing_shoe * fl, backend, GREY, "dashed"))
+    if tool_md is not None:
+        marks.append(_vline(tool_md * fl, backend, TOOL, "dashdot"))
+    hook = td.hookload * ff
+    top = hv.Overlay([tension, zero] + marks).opts(**_frame_opts(
+        backend, f"Static slack-off profile: hookload {hook:.1f} {fu}, WOB {td.wob * ff:.1f} {fu}", framewise,
+        height=260, legend=False, x=md, y=tension.vdims[0]))
+    bottom = hv.Overlay([contact] + marks).opts(**_frame_opts(
+        backend, "Contact force per length (dashed: casing shoe, dash-dot: oscillator)", framewise,
+        height=220, legend=False, x=md, y=contact.vdims[0]))
+    return (top + bottom).cols(1).opts(**_opts(backend, {}, bokeh=dict(shared_axes=True),
+                                              mpl=dict(fig_inches=(9, 7), sublabel_format="")))
+
+
+# ------------------------------------------------------------------------------------------------- inputs
+def trajectory_plots(traj, system="si", backend="bokeh", azimuth=None, bit_depth=None, framewise=True):
+    """Plan view (E, N), vertical section (VS, TVD) and DLS along MD of a trajectory."""
+    lu, du = U.label("length", system), U.label("dls", system)
+    fl = U.factor("length", system)
+    pos = traj.positions
+    if azimuth is None:
+        end = pos[-1]
+        azimuth = float(np.degrees(np.arctan2(end[1], end[0])) % 360) if np.hypot(end[0], end[1]) > 1 else 0.0
+    north, east, tvd = pos[:, 0] * fl, pos[:, 1] * fl, pos[:, 2] * fl
+    vs = traj.vertical_section(azimuth) * fl
+    ed = hv.Dimension("east", label="East", unit=lu)
+    nd = hv.Dimension("north", label="North", unit=lu)
+    plan = (hv.Curve((east, north), ed, nd).opts(**_line(backend, ACCENT))
+            * hv.Scatter([(east[-1], north[-1])], ed, nd).opts(**_opts(backend, dict(color=TOOL),
+                                                                       bokeh=dict(size=8), mpl=dict(s=30)))
+            ).opts(**_opts(backend, dict(title="Plan view", show_grid=True),
+                           bokeh=dict(responsive=True, height=320, framewise=framewise),
+                           mpl=dict(aspect="equal")))
+    vsd = hv.Dimension("vs", label=f"Vertical section {azimuth:.0f}°", unit=lu)
+    tvdd = hv.Dimension("tvd", label="TVD", unit=lu)
+    section = hv.Curve((vs, tvd), vsd, tvdd).opts(**_line(backend, ACCENT)).opts(
+        **_opts(backend, dict(title="Vertical section", show_grid=True, invert_yaxis=True),
+                bokeh=dict(responsive=True, height=300, framewise=framewise), mpl=dict(aspect=1.3)))
+    dls = traj.dls * U.factor("dls", system)
+    dls_plot = hv.Histogram((traj.md * fl, dls), kdims=[hv.Dimension("md", label="MD", unit=lu)],
+                            vdims=[hv.Dimension("dls", label="DLS", unit=du)]).opts(
+        **_opts(backend, dict(title="Dogleg severity per survey interval", show_grid=True, color=TOOL, alpha=0.7),
+                bokeh=dict(responsive=True, height=220, framewise=framewise, line_alpha=0, tools=["hover"]),
+                mpl=dict(aspect=2.5, edgecolor="none")))
+    return plan, section, dls_plot
+
+
+def string_diagram(segments, system="si", backend="bokeh", osc_distance=None, framewise=True):
+    """The string laid out from the bit (x = distance from bit), one coloured band per component, with the
+    oscillator's position marked. Zoom in near the bit: the BHA is short beside the drill pipe."""
+    lu = U.label("length", system)
+    fl = U.factor("length", system)
+    colors = {}
+    rects, labels = [], []
+    for s in segments:
+        name = s.component.name
+        if name not in colors:
+            colors[name] = STRING_COLORS[len(colors) % len(STRING_COLORS)] if s.component.kind != "oscillator" else TOOL
+        od_mm = s.component.od * 1000
+        rects.append((s.bottom * fl, -od_mm / 2, s.top * fl, od_mm / 2, name, f"{s.length * fl:.1f} {lu}"))
+    x = hv.Dimension("x0", label="Distance from bit", unit=lu)
+    r = hv.Rectangles(rects, kdims=[x, "y0", "x1", "y1"], vdims=["component", "length"]).opts(
+        **_opts(backend, dict(color="component", cmap=colors),
+                bokeh=dict(tools=["hover"], line_width=0.5, line_color="white"), mpl=dict(edgecolor="white")))
+    parts = [r]
+    if osc_distance is not None:
+        parts.append(_vline(osc_distance * fl, backend, TOOL, "solid", 2, 0.9))
+        parts.append(_text(osc_distance * fl, 95, f" oscillator {osc_distance * fl:.0f} {lu} from bit", backend,
+                           color=TOOL, size=10, valign="top"))
+    top = segments[-1].top * fl
+    view = min(top, max(600 * fl, (osc_distance or 0) * fl * 2.0))
+    return hv.Overlay(parts).opts(**_opts(
+        backend, dict(title="String from the bit up (zoom/pan along the string)", ylabel="OD (mm)",
+                      xlim=(-0.01 * view, view), ylim=(-100, 100)),
+        bokeh=dict(responsive=True, height=200, framewise=framewise, show_legend=False, yaxis=None,
+                   active_tools=["xpan"], tools=["xwheel_zoom", "xpan"]),
+        mpl=dict(fig_inches=(9, 2.5), aspect=4, show_legend=False)))

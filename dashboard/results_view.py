@@ -1,0 +1,216 @@
+"""Result panels: WOB comparison, DETF vs placement, DETF vs another parameter, static profile — each a
+DynamicMap fed by a Pipe (the figure is updated in place, not rebuilt), with an export bar."""
+from __future__ import annotations
+
+import io
+
+import holoviews as hv
+import panel as pn
+import param
+
+from dashboard import exports, plots
+from dashboard import units as U
+from engine.errors import InputError
+
+
+class ExportBar(pn.viewable.Viewer):
+    """Format picker + download button for one plot (PNG, SVG, standalone HTML, or its data as CSV)."""
+
+    fmt = param.Selector(default="png", objects={"PNG image": "png", "SVG image": "svg",
+                                                 "HTML (interactive)": "html", "CSV data": "csv"},
+                         doc="Export format.")
+
+    def __init__(self, plot: str, session, **params):
+        super().__init__(**params)
+        self.plot, self.session = plot, session
+        self.download = pn.widgets.FileDownload(callback=self._bytes, filename=self._filename(), label="Export",
+                                                color="default", width=120,
+                                                css_classes=[f"detf-export-{plot}"])
+        session.param.watch(lambda *e: setattr(self.download, "filename", self._filename()), ["case"])
+
+    def _filename(self):
+        return exports.filename(self.plot, self.fmt, self.session)
+
+    @param.depends("fmt", watch=True)
+    def _rename(self):
+        self.download.filename = self._filename()
+
+    def _bytes(self):
+        try:
+            data = exports.export(self.plot, self.fmt, self.session)
+        except InputError as exc:
+            self.session.notify("warning", f"Nothing to export: {exc}")
+            data = f"Nothing to export: {exc}\n".encode()
+        self.download.filename = self._filename()
+        return io.BytesIO(data)
+
+    def __panel__(self):
+        return pn.Row(pn.widgets.Select.from_param(self.param.fmt, label="", width=160), self.download,
+                      align="end", margin=0)
+
+
+def framewise(obj):
+    """Let every element of `obj` recompute its axis ranges when a new frame arrives (the first frame is a
+    placeholder; a new run or a unit switch changes the ranges)."""
+    return obj.map(lambda el: el.opts(framewise=True, backend="bokeh"), hv.Element)
+
+
+def _signature(obj):
+    """What the bokeh figure is made of: a new frame with the same parts updates the figure in place."""
+    items = obj if isinstance(obj, hv.Overlay) else [obj]
+    return tuple((type(el).__name__, el.label) for el in items)
+
+
+class Live:
+    """A plot fed through a Pipe: `send(payload)` redraws `builder(payload)` in the same bokeh figure (zoom
+    and pan survive) when the new frame has the same parts; when its parts differ (placeholder -> first
+    results, another number of curves or quarter-wave lines) the pane gets a fresh DynamicMap, because
+    bokeh cannot add legend items or glyphs to a live figure."""
+
+    def __init__(self, builder, payload, height):
+        self.builder = builder
+        self._payload, self._obj = payload, framewise(builder(payload))
+        self._sig = _signature(self._obj)
+        self.pipe = hv.streams.Pipe(data=payload)
+        self.dmap = hv.DynamicMap(self._draw, streams=[self.pipe])
+        self.pane = pn.pane.HoloViews(self.dmap, sizing_mode="stretch_width", height=height + 20, linked_axes=False)
+
+    def _draw(self, data):
+        if data is self._payload:
+            return self._obj
+        return framewise(self.builder(data))
+
+    def send(self, payload):
+        obj = framewise(self.builder(payload))
+        sig = _signature(obj)
+        self._payload, self._obj = payload, obj
+        if sig == self._sig:
+            self.pipe.send(payload)
+            return
+        self._sig = sig
+        self.pipe = hv.streams.Pipe(data=payload)
+        self.dmap = hv.DynamicMap(self._draw, streams=[self.pipe])
+        self.pane.object = self.dmap
+
+
+class _Live:
+    """A DynamicMap drawing `builder(payload)` through a Pipe, for plots whose parts never change."""
+
+    def __init__(self, builder, payload):
+        self.pipe = hv.streams.Pipe(data=payload)
+        self.dmap = hv.DynamicMap(lambda data: framewise(builder(data)), streams=[self.pipe])
+
+    def send(self, payload):
+        self.pipe.send(payload)
+
+
+class ResultsView(pn.viewable.Viewer):
+    """WOB time series with and without the tool, and DETF versus placement with the recommendation."""
+
+    def __init__(self, session, **params):
+        super().__init__(**params)
+        self.session = session
+        self.wob = Live(lambda d: plots.wob_series(d["detf"], d["system"], transient=d["transient"]), self._wob(),
+                        340)
+        self.place = Live(lambda d: plots.placement(d["sweep"], d["system"], current=d["current"]), self._place(),
+                          340)
+        self.summary = pn.pane.Markdown(self._summary(), sizing_mode="stretch_width", margin=(0, 10))
+        session.param.watch(self._refresh, ["detf", "placement", "units", "case"])
+
+    def _wob(self):
+        s = self.session
+        transient = s.result_cases["detf"].numerics.transient if "detf" in s.result_cases else None
+        return {"detf": s.detf, "system": s.units, "transient": transient}
+
+    def _place(self):
+        s = self.session
+        return {"sweep": s.placement, "system": s.units, "current": s.case.oscillator.distance_from_bit}
+
+    def _summary(self) -> str:
+        s, system = self.session, self.session.units
+        lu, fu = U.label("length", system), U.label("force", system)
+        lines = []
+        if s.detf is not None:
+            d, case = s.detf, s.result_cases["detf"]
+            lines.append(f"**DETF at {U.to_display(case.oscillator.distance_from_bit, 'length', system):.0f} {lu}:** "
+                         f"{U.to_display(d.value, 'force', system):.2f} ± {U.to_display(d.error, 'force', system):.2f} "
+                         f"{fu} (mean WOB {U.to_display(d.tool.mean_wob, 'force', system):.1f} with the tool, "
+                         f"{U.to_display(d.baseline.mean_wob, 'force', system):.1f} without)")
+        if s.placement is not None and s.placement.recommendation:
+            r = s.placement.recommendation
+            lines.append(f"**Recommended placement: {U.to_display(r['distance_m'], 'length', system):.0f} {lu} from "
+                         f"the bit.** {r['reason']}")
+        if any(s.is_stale(n) for n in ("detf", "placement")):
+            lines.append("*The inputs changed since this run: press Run to update.*")
+        return "\n\n".join(lines) or "Press **Run** to simulate the case: WOB with and without the tool, and the " \
+                                     "placement sweep."
+
+    def _refresh(self, *events):
+        names = {e.name for e in events}
+        if names & {"detf", "units"}:
+            self.wob.send(self._wob())
+        if names & {"placement", "units", "case"}:
+            self.place.send(self._place())
+        self.summary.object = self._summary()
+
+    def __panel__(self):
+        return pn.Column(
+            self.summary,
+            pn.Row(pn.pane.Markdown("#### DETF versus placement", margin=(0, 10)), pn.HSpacer(),
+                   ExportBar("placement", self.session)),
+            self.place.pane,
+            pn.Row(pn.pane.Markdown("#### WOB with and without the tool", margin=(0, 10)), pn.HSpacer(),
+                   ExportBar("wob", self.session)),
+            self.wob.pane,
+            sizing_mode="stretch_width")
+
+
+class SweepView(pn.viewable.Viewer):
+    """DETF versus a chosen parameter (frequency, force, stiffness, friction, ROP, WOB or placement), with an
+    optional family of curves for a second parameter."""
+
+    def __init__(self, session, settings, sweep_button, **params):
+        super().__init__(**params)
+        self.session, self.settings, self.sweep_button = session, settings, sweep_button
+        self.live = Live(lambda d: plots.sweep_curve(d["sweep"], d["system"]), self._payload(), 400)
+        session.param.watch(lambda *e: self.live.send(self._payload()), ["sweep", "units"])
+
+    def _payload(self):
+        return {"sweep": self.session.sweep, "system": self.session.units}
+
+    def __panel__(self):
+        return pn.Row(
+            pn.Column(pn.pane.Markdown("#### Parameter sweep\nRun sweeps these settings too; **Sweep** re-runs "
+                                       "only this one.", margin=(0, 10)),
+                      self.settings, self.sweep_button, width=380),
+            pn.Column(pn.Row(pn.HSpacer(), ExportBar("sweep", self.session)), self.live.pane,
+                      sizing_mode="stretch_width"),
+            sizing_mode="stretch_width")
+
+
+class ProfileView(pn.viewable.Viewer):
+    """Static soft-string tension and contact force along MD (slack-off at the target WOB), linked in MD."""
+
+    def __init__(self, session, **params):
+        super().__init__(**params)
+        self.session = session
+        self.top = _Live(lambda d: plots.static_profile(**d)[0], self._payload())
+        self.bottom = _Live(lambda d: plots.static_profile(**d)[1], self._payload())
+        session.param.watch(self._refresh, ["profile", "units"])
+
+    def _payload(self):
+        s = self.session
+        return {"td": s.profile, "system": s.units, "casing_shoe": s.case.hole.casing_shoe,
+                "tool_md": s.case.bit_depth - s.case.oscillator.distance_from_bit}
+
+    def _refresh(self, *events):
+        p = self._payload()
+        self.top.send(p)
+        self.bottom.send(p)
+
+    def __panel__(self):
+        linked = (self.top.dmap + self.bottom.dmap).cols(1)  # one layout: the MD axes zoom together
+        return pn.Column(pn.Row(pn.pane.Markdown("#### Static slack-off profile (soft string)", margin=(0, 10)),
+                                pn.HSpacer(), ExportBar("profile", self.session)),
+                         pn.pane.HoloViews(linked, sizing_mode="stretch_width", height=540),
+                         sizing_mode="stretch_width")

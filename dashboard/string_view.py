@@ -1,0 +1,210 @@
+"""String composition: an editable table from the bit up, a component-library picker, totals, and a
+diagram of the string with the oscillator's position."""
+from __future__ import annotations
+
+import copy
+import math
+
+import holoviews as hv
+import pandas as pd
+import panel as pn
+import param
+
+from dashboard import plots
+from dashboard import units as U
+from dashboard.results_view import framewise
+from engine.case import COMPONENT_KEYS
+
+G = 9.80665
+DEFAULT_JOINT = 9.144  # m (30 ft): the joint length given to a row switched to joints
+
+
+def _columns(system):
+    return {"name": "Component", "kind": "Kind", "od": U.with_unit("OD", "diameter", system),
+            "id": U.with_unit("ID", "diameter", system), "joints": "Joints",
+            "joint_length": U.with_unit("Joint length", "length", system),
+            "length": U.with_unit("Length", "length", system), "to_surface": "To surface",
+            "linear_mass": U.with_unit("Linear mass", "linear_mass", system)}
+
+
+_DIMS = {"od": "diameter", "id": "diameter", "joint_length": "length", "length": "length",
+         "linear_mass": "linear_mass"}
+
+
+class StringView(pn.viewable.Viewer):
+    """The drill string, listed from the bit up (row 1 is at the bit)."""
+
+    library_item = param.Selector(default=None, objects=[], label="Component library",
+                                  doc="A component from data/components.json (with its sources).")
+
+    def __init__(self, session, **params):
+        super().__init__(**params)
+        from engine.string import load_library
+
+        self.session = session
+        self.library = load_library()
+        self.source = pn.pane.Markdown("", sizing_mode="stretch_width", margin=(0, 10),
+                                       styles={"font-size": "0.85em", "color": "#555"})
+        self.param.library_item.objects = list(self.library)
+        self.library_item = next(iter(self.library))
+        self.table = pn.widgets.Tabulator(self._frame(), show_index=False, selectable=1, height=200,
+                                          sizing_mode="stretch_width", layout="fit_columns", theme="simple",
+                                          editors={"To surface": {"type": "tickCross"}},
+                                          formatters=self._formatters())
+        self.table.on_edit(self._on_edit)
+        self.add_button = pn.widgets.Button(label="Insert above selected row", color="primary")
+        self.remove_button = pn.widgets.Button(label="Remove selected row", color="light")
+        self.add_button.on_click(lambda e: self.insert(self.library_item, self._selected()))
+        self.remove_button.on_click(lambda e: self.remove(self._selected()))
+        self.totals = pn.pane.Markdown(self._totals(), sizing_mode="stretch_width", margin=(0, 10))
+        self._pipe = hv.streams.Pipe(data=self._payload())
+        self.diagram = hv.DynamicMap(lambda data: framewise(plots.string_diagram(**data)), streams=[self._pipe])
+        self._show_source()
+        session.param.watch(self._refresh, ["case", "units"])
+
+    # ----------------------------------------------------------------- table <-> case
+    def _records(self) -> list[dict]:
+        return copy.deepcopy(self.session.case.document["string"])
+
+    def _frame(self) -> pd.DataFrame:
+        system = self.session.units
+        from engine import study
+
+        segs = study.segments_of(self.session.case, False)
+        rows = []
+        for rec, seg in zip(self._records(), segs):
+            row = {}
+            for key, col in _columns(system).items():
+                v = rec.get(key)
+                if key == "length":
+                    v = seg.length  # shown for every row: given, joints × joint length, or to surface
+                if key in _DIMS and v is not None:
+                    v = U.to_display(v, _DIMS[key], system)
+                if key == "to_surface":
+                    v = bool(v)
+                row[col] = v
+            rows.append(row)
+        return pd.DataFrame(rows, columns=list(_columns(system).values()))
+
+    def _formatters(self):
+        from bokeh.models.widgets.tables import BooleanFormatter, NumberFormatter
+
+        cols = _columns(self.session.units)
+        f = {cols[k]: NumberFormatter(format="0.0") for k in ("od", "id", "linear_mass")}
+        f.update({cols["joint_length"]: NumberFormatter(format="0.00"), cols["length"]: NumberFormatter(format="0,0.0"),
+                  cols["joints"]: NumberFormatter(format="0"), cols["to_surface"]: BooleanFormatter()})
+        return f
+
+    def _selected(self):
+        sel = self.table.selection
+        return sel[0] if sel else None
+
+    def _on_edit(self, event):
+        system = self.session.units
+        key = {v: k for k, v in _columns(system).items()}[event.column]
+        records = self._records()
+        rec = records[event.row]
+        value = event.value
+        if isinstance(value, float) and math.isnan(value):
+            value = None
+        if key in ("name", "kind"):
+            rec[key] = str(value or "").strip() or rec.get(key, "component")
+        elif key in ("od", "id", "linear_mass"):
+            rec[key] = None if value is None else U.from_display(float(value), _DIMS[key], system)
+        elif key in ("joints", "joint_length"):
+            for k in ("length", "to_surface"):
+                rec.pop(k, None)
+            rec.setdefault("joint_length", DEFAULT_JOINT)
+            rec.setdefault("joints", 1)
+            rec[key] = (int(value) if key == "joints" else U.from_display(float(value), "length", system)) \
+                if value is not None else None
+        elif key == "length":
+            for k in ("joints", "joint_length", "to_surface"):
+                rec.pop(k, None)
+            rec["length"] = None if value is None else U.from_display(float(value), "length", system)
+        elif key == "to_surface":
+            for k in ("joints", "joint_length", "length", "to_surface"):
+                rec.pop(k, None)
+            if value:
+                rec["to_surface"] = True
+            else:
+                rec["length"] = U.from_display(float(self.table.value.iloc[event.row][_columns(system)["length"]]),
+                                               "length", system)
+        if not self.session.set_string(records):
+            self.table.value = self._frame()  # refused: show the case's string again
+
+    def insert(self, name: str, below: int | None = None) -> bool:
+        """Insert library component `name` above row `below` (None: just below the 'to surface' row)."""
+        entry = self.library[name]
+        rec = {k: v for k, v in entry.items() if k in COMPONENT_KEYS}
+        if "joint_length" in rec and "length" not in rec:
+            rec["joints"] = 1
+        records = self._records()
+        if below is None:
+            at = len(records) - 1 if records and records[-1].get("to_surface") else len(records)
+        else:
+            at = below + 1
+        records.insert(at, rec)
+        if self.session.set_string(records):
+            self.table.selection = [at]
+            return True
+        return False
+
+    def remove(self, row: int | None) -> bool:
+        if row is None:
+            self.session.notify("warning", "Select a row of the string table first.")
+            return False
+        records = self._records()
+        if len(records) <= 1:
+            self.session.notify("warning", "The string needs at least one component.")
+            return False
+        records.pop(row)
+        return self.session.set_string(records)
+
+    # ----------------------------------------------------------------- display
+    def _payload(self):
+        from engine import study
+
+        case = self.session.case
+        return {"segments": study.segments_of(case, True), "system": self.session.units,
+                "osc_distance": case.oscillator.distance_from_bit}
+
+    def _totals(self) -> str:
+        from engine import study
+        from engine.mud import buoyancy_factor
+        from engine.string import component_at
+
+        case, system = self.session.case, self.session.units
+        segs = study.segments_of(case, True)
+        length = segs[-1].top
+        weight = sum(s.component.linear_mass * s.length for s in segs) * G
+        bf = buoyancy_factor(case.mud.density, case.string[0].density)
+        replaced = component_at(study.segments_of(case, False), case.oscillator.distance_from_bit).name
+        lu, fu = U.label("length", system), U.label("force", system)
+        return (f"**Total length** {U.to_display(length, 'length', system):,.1f} {lu} · "
+                f"**weight in air** {U.to_display(weight, 'force', system):,.0f} {fu} · "
+                f"**buoyed** {U.to_display(weight * bf, 'force', system):,.0f} {fu} (BF {bf:.3f}) · "
+                f"oscillator {U.to_display(case.oscillator.distance_from_bit, 'length', system):,.0f} {lu} from the "
+                f"bit, replacing {U.to_display(case.oscillator.length, 'length', system):.1f} {lu} of {replaced}")
+
+    @param.depends("library_item", watch=True)
+    def _show_source(self):
+        e = self.library.get(self.library_item, {})
+        bits = [f"OD {e.get('od')}", f"ID {e.get('id')}", f"{e.get('linear_mass')}"]
+        self.source.object = f"{' · '.join(bits)}. *Source:* {e.get('source', 'n/a')}"
+
+    def _refresh(self, *events):
+        self.table.param.update(value=self._frame(), formatters=self._formatters())
+        self.totals.object = self._totals()
+        self._pipe.send(self._payload())
+
+    def __panel__(self):
+        return pn.Column(
+            pn.pane.Markdown("#### String from the bit up (row 1 is at the bit; edit cells to change)", margin=(0, 10)),
+            self.table,
+            pn.Row(pn.widgets.Select.from_param(self.param.library_item, width=300), self.add_button,
+                   self.remove_button, align="end"),
+            self.source, self.totals,
+            pn.pane.HoloViews(self.diagram, sizing_mode="stretch_width", height=210),
+            sizing_mode="stretch_width",
+        )

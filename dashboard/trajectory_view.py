@@ -1,0 +1,105 @@
+"""Trajectory: survey upload (CSV/TSV/TXT/XLSX/LAS exports), bit depth, a preview table, plan and
+vertical-section plots and the DLS along the hole."""
+from __future__ import annotations
+
+import holoviews as hv
+import panel as pn
+import param
+
+from dashboard import plots
+from dashboard.exports import trajectory_frame
+from dashboard.forms import QuantityForm, quantity
+from dashboard.results_view import framewise
+from engine.survey_io import MAX_SURVEY_BYTES
+
+ACCEPTED = [".csv", ".tsv", ".txt", ".xlsx", ".xlsm", ".las"]
+
+
+class TrajectoryView(QuantityForm):
+    """The well's survey and where the bit is."""
+
+    bit_depth = quantity("bit_depth")
+    md_unit = param.Selector(default="auto", objects=["auto", "m", "ft", "usft"], label="MD unit if the file has none",
+                             doc="Used only when the file states no depth unit (then metres are assumed).")
+    vs_azimuth = param.Number(default=None, allow_None=True, bounds=(0, 360), label="Vertical-section azimuth (°)",
+                              doc="Blank: towards the bit.")
+
+    FIELDS = {"bit_depth": "bit_depth"}
+
+    def __init__(self, session, **params):
+        super().__init__(session, **params)
+        self.upload = pn.widgets.FileDropper(
+            accepted_filetypes=ACCEPTED, multiple=False, max_file_size=f"{MAX_SURVEY_BYTES // (1024 * 1024)}MB",
+            chunk_size=500_000, layout="compact", sizing_mode="stretch_width", height=90)
+        self._seen = {}
+        self.upload.param.watch(self._on_upload, "value")
+        self.table = pn.widgets.Tabulator(trajectory_frame(session.trajectory, session.units), disabled=True,
+                                          show_index=False, height=280, sizing_mode="stretch_width",
+                                          layout="fit_columns", theme="simple",
+                                          formatters=self._formatters())
+        self.source = pn.pane.Markdown(self._source_text(), sizing_mode="stretch_width", margin=(0, 10))
+        self._pipe = hv.streams.Pipe(data=self._payload())
+        self._maps = [hv.DynamicMap(lambda data, i=i: framewise(self._plot(data)[i]), streams=[self._pipe])
+                      for i in range(3)]
+        session.param.watch(self._refresh, ["trajectory", "units", "survey_source", "survey_notes"])
+
+    def _formatters(self):
+        from bokeh.models.widgets.tables import NumberFormatter
+
+        frame = trajectory_frame(self.session.trajectory, self.session.units)
+        return {c: NumberFormatter(format="0,0.00") for c in frame.columns}
+
+    def _payload(self):
+        return {"traj": self.session.trajectory, "system": self.session.units, "azimuth": self.vs_azimuth}
+
+    @staticmethod
+    def _plot(data):
+        return plots.trajectory_plots(data["traj"], data["system"], "bokeh", azimuth=data["azimuth"])
+
+    @param.depends("vs_azimuth", watch=True)
+    def _refresh(self, *events):
+        self._pipe.send(self._payload())
+        self.table.param.update(value=trajectory_frame(self.session.trajectory, self.session.units),
+                                formatters=self._formatters())
+        self.source.object = self._source_text()
+
+    def _source_text(self) -> str:
+        s = self.session
+        traj = s.trajectory
+        notes = list(dict.fromkeys(list(s.survey_notes) + list(traj.notes)))
+        items = "".join(f"\n- {n}" for n in notes)
+        return (f"**Survey:** {s.survey_source} — {len(traj.md)} stations"
+                + (f"\n\n<details><summary>What the reader found ({len(notes)} notes)</summary>\n{items}\n\n</details>"
+                   if notes else ""))
+
+    def _on_upload(self, event):
+        # The dropper keeps every file it was given (in one dict, changed in place): read only new ones.
+        files = {n: d for n, d in (event.new or {}).items() if self._seen.get(n) is not d}
+        self._seen = dict(event.new or {})
+        for name, data in files.items():
+            if isinstance(data, str):  # FileDropper decodes text/* uploads as UTF-8: give the reader bytes
+                data = data.encode("utf-8")
+            md_unit = None if self.md_unit == "auto" else self.md_unit
+            self.session.upload_survey(data, name, md_unit=md_unit)
+
+    def __panel__(self):
+        help_text = pn.pane.Markdown(
+            "Drop a survey export here or click to browse: CSV, TSV, TXT, XLSX or LAS, up to "
+            f"{MAX_SURVEY_BYTES // (1024 * 1024)} MB. The header is found (with units such as `MD [m]`, "
+            "`Measured Depth ( ft )`, `Incl`, `Azimuth Grid ( deg )`) after any title block.",
+            sizing_mode="stretch_width", margin=(0, 10), styles={"font-size": "0.9em"})
+        inputs = pn.Column(
+            pn.pane.Markdown("#### Survey", margin=(0, 10)), help_text, self.upload,
+            pn.Row(pn.widgets.Select.from_param(self.param.md_unit, width=170),
+                   self.widget("bit_depth", width=170)),
+            self.source,
+            pn.widgets.FloatInput.from_param(self.param.vs_azimuth, width=200),
+            width=400,
+        )
+        plan, section, dls = (pn.pane.HoloViews(m, sizing_mode="stretch_width", height=330 if i < 2 else 240,
+                                                linked_axes=False)
+                              for i, m in enumerate(self._maps))
+        return pn.Column(
+            pn.Row(inputs, pn.Column(pn.pane.Markdown("#### Stations (minimum curvature)", margin=(0, 10)),
+                                     self.table, sizing_mode="stretch_width"), sizing_mode="stretch_width"),
+            pn.Row(plan, section, sizing_mode="stretch_width"), dls, sizing_mode="stretch_width")
