@@ -112,9 +112,9 @@ def run_detf(case: Case, progress=None, cancel=None) -> study.Detf:
     runs = 1 if base is not None else 2
 
     def frac(f):
-        # study.detf reports the fraction of its two runs (baseline, tool), even when given the baseline.
+        # study.detf reports the fraction of the runs it makes (1 with a baseline given, else 2).
         if progress is not None:
-            progress(max(0.0, f * 2 - (2 - runs)), runs)
+            progress(f * runs, runs)
 
     d = study.detf(case, baseline=base, progress=frac, cancel=cancel)
     BASELINES[bk] = d.baseline

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from engine.errors import InputError
-from engine.string import STEEL_E, STEEL_RHO, Component, Oscillator
+from engine.string import STEEL_E, STEEL_RHO, Component, Oscillator, insert_oscillator, lay_out
 from engine.trajectory import Survey
 from engine.units import to_si
 
@@ -350,6 +350,10 @@ def parse_case(doc: dict, base_dir: str | Path | None = None) -> Case:
         raise InputError("oscillator.id: must be less than oscillator.od")
     if numerics["damping"] is None:
         notes.append("numerics.damping not given: derived from the mud's plastic viscosity (annular Couette drag)")
+    # The string must fill the hole and the tool must fit in it: checked here so a bad edit is refused at once.
+    string = tuple(p[0] for p in parsed)
+    oscillator = Oscillator(**osc)
+    insert_oscillator(lay_out(string, bit_depth), oscillator)
     document = {
         "name": name,
         "survey": {"stations": np.column_stack([survey.md, survey.inc, survey.azi]).tolist()},
@@ -359,7 +363,7 @@ def parse_case(doc: dict, base_dir: str | Path | None = None) -> Case:
     if "description" in doc:
         document["description"] = str(doc["description"])
     return Case(name=name, survey=survey, bit_depth=bit_depth, hole=Hole(**hole), mud=Mud(**mud),
-                string=tuple(p[0] for p in parsed), oscillator=Oscillator(**osc), drilling=Drilling(**drilling),
+                string=string, oscillator=oscillator, drilling=Drilling(**drilling),
                 numerics=Numerics(**numerics), document=document, notes=tuple(list(survey.notes) + notes))
 
 

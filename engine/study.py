@@ -194,15 +194,14 @@ def baseline_key(case: Case) -> str:
 
 def detf(case: Case, baseline: Run | None = None, progress=None, cancel=None) -> Detf:
     """DETF of the case: a tool run and (unless given) its baseline run."""
-    fraction = [0.0, 0.0]
+    runs = 1 if baseline is not None else 2  # progress spans the runs actually made
 
     def part(i):
-        return None if progress is None else (lambda f: (fraction.__setitem__(i, f), progress(sum(fraction) / 2)))
+        return None if progress is None else (lambda f: progress((i + f) / runs))
 
     if baseline is None:
         baseline = simulate(case, with_tool=False, progress=part(0), cancel=cancel)
-    fraction[0] = 1.0
-    tool = simulate(case, with_tool=True, progress=part(1), cancel=cancel)
+    tool = simulate(case, with_tool=True, progress=part(runs - 1), cancel=cancel)
     return Detf(tool=tool, baseline=baseline)
 
 

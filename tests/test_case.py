@@ -97,9 +97,8 @@ def test_string_must_reach_the_bit(doc):
     """A string shorter than the hole (no 'to surface' component) is refused with both lengths named."""
     bad = deep(doc)
     bad["string"] = [{"name": "DP", "od": 0.127, "id": 0.1086, "length": 500.0, "linear_mass": 35.0}]
-    case = parse_case(bad)
     with pytest.raises(InputError, match="components total 500 m but the bit is at 1000 m"):
-        lay_out(case.string, case.bit_depth)
+        parse_case(bad)
 
 
 def test_defaults_that_touch_the_physics_are_reported(doc):
