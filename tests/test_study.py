@@ -104,3 +104,15 @@ def test_snapshots_give_node_fields(study_case):
     assert len(snap["tension"]) == len(snap["md"]) - 1
     assert snap["tension"][0] == pytest.approx(run.hookload, rel=0.01)
     assert np.all(np.isfinite(snap["velocity"]))
+
+
+def test_engine_does_not_import_the_dashboard_stack():
+    """The engine stays free of panel/holoviews/bokeh (STYLE): importing all of it loads none of them."""
+    import subprocess
+    import sys
+
+    code = ("import sys, engine.study, engine.cli, engine.survey_io, engine.case\n"
+            "print(sorted(m for m in ('panel', 'holoviews', 'bokeh') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "[]"
