@@ -73,7 +73,8 @@ def advance(u, v, k, dt_over_m, stick, damp, load, mass, osc_node, osc_pair_node
     friction impulse / mass); damp (m/(m + cℓΔt)); load (N, gravity along hole, hookload on node 0);
     mass (kg). Oscillator: force osc_amp·sin(osc_omega·t) (N) on osc_node, minus the same on
     osc_pair_node (pump-open model) unless it is −1. contact_* / fric_coef: per-node coefficients of
-    w_c² = a T² + b T + c and μℓΔt/m, used only when update_contact is true.
+    w_c² = a T² + b T + c and the capacity per unit contact force × Δt/m, used only when update_contact is
+    true. `load` is modified during each step (the pulser force is added) and restored exactly.
     Outputs: mean WOB (N), mean bit and surface velocity (m/s) per sample.
     """
     n = u.shape[0] - 1
