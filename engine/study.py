@@ -355,6 +355,11 @@ def recommend_placement(distance, detf_n, err_n, wavelength, min_distance=MIN_DI
         neighbourhood = detf_n[np.abs(distance - distance[peak]) <= half].min()
         reason += (f" The highest single value, {detf_n[peak] / 1e3:.2f} kN at {distance[peak]:.0f} m, falls to "
                    f"{neighbourhood / 1e3:.2f} kN within ±{half:.0f} m.")
+    # The same facts as numbers (SI), for callers that word them in other units.
     reason += f" Placements closer than {min_distance:g} m to the bit are excluded (MWD interference)."
+    peak_floor = float(detf_n[np.abs(distance - distance[peak]) <= half].min())
     return {"distance_m": d, "detf_N": float(detf_n[best]), "detf_err_N": float(err_n[best]),
-            "plateau_min_N": float(score[best]), "window_m": float(half), "reason": reason}
+            "plateau_min_N": float(score[best]), "window_m": float(half),
+            "gain_further_up_N": float(score[top] - score[best]), "peak_distance_m": float(distance[peak]),
+            "peak_detf_N": float(detf_n[peak]), "peak_window_min_N": peak_floor,
+            "min_distance_m": float(min_distance), "reason": reason}
