@@ -351,13 +351,12 @@ def recommend_placement(distance, detf_n, err_n, wavelength, min_distance=MIN_DI
     reason = (f"{d:.0f} m from the bit: DETF {detf_n[best] / 1e3:.2f} ± {err_n[best] / 1e3:.2f} kN, and no less than "
               f"{score[best] / 1e3:.2f} kN within ±{half:.0f} m, so small shifts of the peaks by BHA parts cost "
               f"little; placing the tool further up gains at most {(score[top] - score[best]) / 1e3:.2f} kN.")
-    if peak != best:
-        neighbourhood = detf_n[np.abs(distance - distance[peak]) <= half].min()
-        reason += (f" The highest single value, {detf_n[peak] / 1e3:.2f} kN at {distance[peak]:.0f} m, falls to "
-                   f"{neighbourhood / 1e3:.2f} kN within ±{half:.0f} m.")
-    # The same facts as numbers (SI), for callers that word them in other units.
-    reason += f" Placements closer than {min_distance:g} m to the bit are excluded (MWD interference)."
     peak_floor = float(detf_n[np.abs(distance - distance[peak]) <= half].min())
+    if peak != best:
+        reason += (f" The highest single value, {detf_n[peak] / 1e3:.2f} kN at {distance[peak]:.0f} m, falls to "
+                   f"{peak_floor / 1e3:.2f} kN within ±{half:.0f} m.")
+    reason += f" Placements closer than {min_distance:g} m to the bit are excluded (MWD interference)."
+    # The same facts as numbers (SI), for callers that word them in other units.
     return {"distance_m": d, "detf_N": float(detf_n[best]), "detf_err_N": float(err_n[best]),
             "plateau_min_N": float(score[best]), "window_m": float(half),
             "gain_further_up_N": float(score[top] - score[best]), "peak_distance_m": float(distance[peak]),
