@@ -104,11 +104,14 @@ def parse_values(text: str, dimension: str, key: str) -> list[float]:
 
 
 def load(args):
-    from engine.case import load_case
+    from engine.case import load_case, save_case
 
     case = load_case(args.case)
     changes = parse_set(args.set)
-    return case.with_values(changes) if changes else case
+    case = case.with_values(changes) if changes else case
+    if args.save_case:
+        save_case(case, args.save_case)  # the effective case (after --set), SI, survey inline
+    return case
 
 
 def progress_printer(label):
@@ -257,6 +260,8 @@ def parser() -> argparse.ArgumentParser:
                         help="change a case value, e.g. oscillator.frequency=18Hz (repeatable)")
         sp.add_argument("--units", choices=("si", "field"), default="si", help="output units (default SI)")
         sp.add_argument("--out", help="write the data as CSV to this file")
+        sp.add_argument("--save-case", metavar="PATH",
+                        help="also save the case as run (after --set) as a case file (JSON, SI, survey inline)")
 
     s = sub.add_parser("simulate", help="WOB time series with and without the tool, and the DETF")
     common(s)

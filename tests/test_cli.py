@@ -95,3 +95,15 @@ def test_bad_input_exits_2_with_one_line(args, message):
 def test_usage_error_exits_2():
     r = detf("simulate")
     assert r.returncode == 2
+
+
+def test_save_case_writes_the_effective_case(tmp_path):
+    """--save-case writes the case as run, with the --set changes applied, loadable again by the CLI."""
+    saved = tmp_path / "as_run.json"
+    r = detf("td", STUDY_CASE, "--set", "oscillator.frequency=18Hz", "--save-case", saved)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(saved.read_text())
+    assert doc["oscillator"]["frequency"] == 18.0
+    again = detf("td", saved)
+    assert again.returncode == 0
+    assert json.loads(again.stdout)["hookload_N"] == pytest.approx(json.loads(r.stdout)["hookload_N"])
