@@ -143,6 +143,10 @@ class App(pn.viewable.Viewer):
         s.param.watch(show, ["alert", "alert_kind"])
         placement = pn.Column(pn.pane.Markdown("#### Placement sweep (Run)", margin=(0, 10)),
                               self.placement_settings, sizing_mode="stretch_width")
+        # dynamic=False: every tab is rendered once, at load. With dynamic tabs Panel re-creates a tab's models
+        # on each visit, and models re-created that way (then updated, e.g. by a unit switch) had their
+        # stylesheets pointed at cdn.holoviz.org (loading.css, markdown.css: failed requests offline); the
+        # re-created export buttons and format pickers were also a window for lost downloads.
         self.tabs = pn.Tabs(
             ("Results", self.results),
             ("Trajectory", self.trajectory),
@@ -151,7 +155,7 @@ class App(pn.viewable.Viewer):
                                               pn.Column(self.operation, width=420), sizing_mode="stretch_width")),
             ("Parameter sweep", self.sweeps),
             ("Static profile", self.profile),
-            dynamic=True, sizing_mode="stretch_width")
+            dynamic=False, sizing_mode="stretch_width")
         return [alert, self.tabs]
 
     def template(self):

@@ -2,7 +2,7 @@
 the data behind it as CSV (display units, units in the column names), and a printable one-page report.
 
 PNG and SVG are drawn by HoloViews' matplotlib backend (headless, Agg); HTML by the bokeh backend with the
-JavaScript inlined, so the file opens offline. `figure(name, session)` builds the plot a name stands for
+JavaScript inlined and no link to a CDN (`standalone_html`), so the file opens offline. `figure(name, session)` builds the plot a name stands for
 from a session (anything with `case`, `units`, `trajectory`, `profile`, `detf`, `placement`, `sweep`).
 """
 from __future__ import annotations
@@ -17,7 +17,7 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from dashboard import plots
+from dashboard import plots, wording
 from dashboard import units as U
 from dashboard.state import QUANTITIES, value_of
 from engine.errors import InputError
@@ -84,12 +84,30 @@ def render(obj, fmt: str) -> bytes:
             _load_matplotlib()
             hv.save(obj, buf, fmt=fmt, backend="matplotlib", **({"dpi": 150} if fmt == "png" else {}))
     elif fmt == "html":
-        from bokeh.resources import INLINE
-
-        hv.save(obj, buf, fmt="html", backend="bokeh", resources=INLINE, title="DETF plot")
+        return standalone_html(obj)
     else:
         raise InputError(f"unknown image format {fmt!r}")
     return buf.getvalue()
+
+
+def standalone_html(obj, title: str = "DETF plot") -> bytes:
+    """A standalone HTML page of a HoloViews object that needs no network: the bokeh figure with BokehJS
+    inlined. Not `hv.save(..., fmt="html")` nor bokeh's `file_html`: with Panel imported both add Panel's CSS
+    (loading.css, themes, bootstrap) and scripts (es-module-shims, MathJax) linked from CDNs or the server's
+    /static route, which fail in a file opened on a rig site. A plot is plain bokeh models, so BokehJS core
+    (with WebGL) is all it needs."""
+    import holoviews as hv
+    from bokeh.embed import components
+    from bokeh.resources import Resources
+
+    model = hv.render(obj, backend="bokeh")
+    script, div = components(model)
+    js = "\n".join(f"<script>{code}</script>" for code in
+                   Resources(mode="inline", components=["bokeh", "bokeh-gl"]).js_raw)
+    page = (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>\n"
+            f"<style>html, body {{ margin: 0; padding: 8px; font-family: sans-serif; }}</style>\n{js}\n{script}\n"
+            f"</head><body>\n{div}\n</body></html>\n")
+    return page.encode()
 
 
 def export(name: str, fmt: str, session) -> bytes:
@@ -214,10 +232,8 @@ def report_html(session) -> bytes:
     if session.placement is not None:
         rec = session.placement.recommendation or {}
         if rec:
-            rec_html = (f"<div class='rec'><b>Recommended placement: {U.to_display(rec['distance_m'], 'length', s):.0f} "
-                        f"{lu} from the bit</b> — DETF {U.to_display(rec['detf_N'], 'force', s):.2f} ± "
-                        f"{U.to_display(rec['detf_err_N'], 'force', s):.2f} {fu}.<br><span>{esc(rec['reason'])}"
-                        f"</span></div>")
+            head, text = wording.recommendation(rec, s, session.placement)
+            rec_html = f"<div class='rec'><b>{esc(head)}</b>.<br><span>{esc(text)}</span></div>"
         placement_svg = _svg_inline(plots.placement(session.placement, s, "matplotlib",
                                                     current=case.oscillator.distance_from_bit))
     wob_rows = ""
@@ -231,7 +247,7 @@ def report_html(session) -> bytes:
                     f"<tr><td>without tool</td><td>{d.baseline.mean_wob * U.factor('force', s):.2f} ± "
                     f"{d.baseline.mean_wob_err * U.factor('force', s):.2f}</td><td>{d.baseline.rop * fs:.2f}</td></tr>"
                     f"<tr><td><b>DETF</b></td><td><b>{d.value * U.factor('force', s):.2f} ± "
-                    f"{d.error * U.factor('force', s):.2f}</b></td><td></td></tr></table>")
+                    f"{wording.err_text(d.error * U.factor('force', s))}</b></td><td></td></tr></table>")
     inputs = []
     for key, (text, dim, _) in QUANTITIES.items():
         if key.startswith("numerics.") and key not in ("numerics.duration", "numerics.element_length",

@@ -2,8 +2,16 @@
 
 A subclass declares one `param` parameter per case key with `quantity(key)` and lists them in FIELDS
 (parameter name -> case key). The form keeps its parameters in the display units of the session's unit
-system (labels and bounds follow a unit switch); an edit is converted to SI and applied through
-`Session.update`, and a refused edit snaps the widget back to the case's value.
+system (labels follow a unit switch); an edit is converted to SI and applied through `Session.update`, and a
+refused edit shows the engine's message and snaps the widget back to the case's value.
+
+The schema's bounds are `softbounds` only: a hard bound would make `param` swallow an out-of-range value
+before the engine sees it (the box would silently revert). The engine validates and explains instead.
+
+Numbers are typed in text boxes (`QuantityInput`): a plain number is in the display unit of the label, a
+quantity with a unit (``13.5 klbf``) is converted with `engine.units.to_si` and the converted value shown.
+Displayed values are rounded for reading (`fmt_number`); a unit switch only redraws the boxes, it never
+writes a value back to the case.
 """
 from __future__ import annotations
 
@@ -14,10 +22,11 @@ import param
 
 from dashboard import units as U
 from dashboard.state import QUANTITIES, Session, schema_entry, value_of
+from engine.errors import InputError
 
 
 def quantity(key: str, **extra) -> param.Parameter:
-    """A parameter for case key `key`: label, doc and (SI-system) bounds from QUANTITIES and the schema."""
+    """A parameter for case key `key`: label, doc and (SI-system) soft bounds from QUANTITIES and the schema."""
     text, dim, doc = QUANTITIES[key]
     sdim, _, bounds = schema_entry(key)
     if dim == "choice":
@@ -26,8 +35,8 @@ def quantity(key: str, **extra) -> param.Parameter:
     if dim == "bool":
         return param.Boolean(default=False, label=text, doc=doc, **extra)
     if dim == "count":
-        return param.Integer(default=None, allow_None=True, bounds=bounds, label=text, doc=doc, **extra)
-    return param.Number(default=None, allow_None=True, bounds=_display_bounds(bounds, dim, "si"),
+        return param.Integer(default=None, allow_None=True, softbounds=bounds, label=text, doc=doc, **extra)
+    return param.Number(default=None, allow_None=True, softbounds=_display_bounds(bounds, dim, "si"),
                         label=U.with_unit(text, dim, "si"), doc=doc, **extra)
 
 
@@ -35,6 +44,62 @@ def _display_bounds(bounds, dim, system):
     if not bounds:
         return None
     return tuple(None if b is None else U.to_display(float(b), dim, system) for b in bounds)
+
+
+def fmt_number(v, digits: int = 5) -> str:
+    """A number for an input box: exact if it has at most 6 significant digits (what a user typed), else
+    rounded to `digits` significant digits (659.448818898 -> 659.45); '' for None."""
+    if v is None:
+        return ""
+    v = float(v)
+    if not math.isfinite(v):
+        return ""
+    short = f"{v:.6g}"
+    if float(short) == v or abs(float(short) - v) <= 1e-9 * abs(v):
+        text = short
+    elif abs(v) >= 10 ** digits:
+        text = f"{v:.0f}"
+    else:
+        text = f"{v:.{digits}g}"
+    if "e" in text:  # 1e+06 -> 1000000, 1e-05 stays
+        mant, exp = text.split("e")
+        if int(exp) >= 0:
+            text = f"{v:.0f}"
+    return text
+
+
+def sig(v: float, digits: int = 2) -> str:
+    """`digits` significant digits (for error bars: 0.0031 -> '0.0031', 12.3 -> '12')."""
+    if v == 0 or not math.isfinite(v):
+        return f"{v:g}"
+    decimals = max(0, digits - 1 - int(math.floor(math.log10(abs(v)))))
+    return f"{v:.{decimals}f}"
+
+
+def parse_quantity(text: str, dim: str, system: str, key: str):
+    """Text of a number box -> (display value or None, note). A bare number is in display units; a number
+    with a unit is converted (note says how it was read). Raises InputError with a message for the user."""
+    raw = (text or "").strip()
+    if raw == "":
+        return None, ""
+    try:
+        return float(raw.replace("\u2212", "-")), ""
+    except ValueError:
+        pass
+    if dim in ("dimensionless", "count", "dls", "angle", "torque"):
+        raise InputError(f"{key}: cannot read {raw!r} as a number")
+    from engine.case import dimension_of
+    from engine.units import to_si
+
+    try:
+        engine_dim = dimension_of(key)
+    except Exception:  # a key outside the schema (bit_depth): use the display dimension's engine dimension
+        engine_dim = U.DISPLAY[dim][0]
+    if engine_dim == "dimensionless" or not any(ch.isalpha() or ch in "°%" for ch in raw):
+        raise InputError(f"{key}: cannot read {raw!r} as a number")
+    si = to_si(raw, engine_dim, key)  # raises InputError (wrong dimension, bad text)
+    shown = U.to_display(si, dim, system)
+    return shown, f"read {raw!r} as {fmt_number(shown)} {U.label(dim, system)}".rstrip()
 
 
 class QuantityForm(pn.viewable.Viewer):
@@ -46,6 +111,7 @@ class QuantityForm(pn.viewable.Viewer):
         super().__init__(**params)
         self.session = session
         self._syncing = False
+        self._boxes: dict[str, list] = {}
         self._relabel()
         self._pull()
         session.param.watch(lambda *e: self._pull(), "case")
@@ -57,22 +123,17 @@ class QuantityForm(pn.viewable.Viewer):
         return QUANTITIES[self.FIELDS[name]][1]
 
     def _relabel(self) -> None:
-        """Labels and bounds in the current unit system (bounds cleared first: the value changes next)."""
+        """Labels and soft bounds in the current unit system."""
         system = self.session.units
         for name, key in self.FIELDS.items():
             dim = self._dimension(name)
             if dim in ("choice", "bool", "count"):
                 continue
             p = self.param[name]
-            p.bounds = None
             p.label = U.with_unit(QUANTITIES[key][0], dim, system)
-
-    def _rebound(self) -> None:
-        system = self.session.units
-        for name, key in self.FIELDS.items():
-            dim = self._dimension(name)
-            if dim not in ("choice", "bool", "count"):
-                self.param[name].bounds = _display_bounds(schema_entry(key)[2], dim, system)
+            p.softbounds = _display_bounds(schema_entry(key)[2], dim, system)
+            for box in self._boxes.get(name, []):
+                box.label = p.label
 
     def _pull(self) -> None:
         """Show the case's values (no edit is sent back)."""
@@ -85,9 +146,25 @@ class QuantityForm(pn.viewable.Viewer):
         self._syncing = True
         try:
             self.param.update(**values)
-            self._rebound()
         finally:
             self._syncing = False
+        for name in self._boxes:
+            self._show(name)
+
+    def _range_text(self, name: str) -> str:
+        dim, key = self._dimension(name), self.FIELDS[name]
+        bounds = schema_entry(key)[2]
+        if not bounds or dim in ("choice", "bool"):
+            return ""
+        system = self.session.units
+        lo, hi = (None if b is None else (b if dim == "count" else U.to_display(float(b), dim, system))
+                  for b in bounds)
+        u = "" if dim == "count" else U.label(dim, system)
+        if lo is not None and hi is not None:
+            return f". Allowed: {fmt_number(lo)} to {fmt_number(hi)} {u}".rstrip() + "."
+        if lo is not None:
+            return f". Allowed: at least {fmt_number(lo)} {u}".rstrip() + "."
+        return ""
 
     def _on_edit(self, *events) -> None:
         if self._syncing:
@@ -103,17 +180,76 @@ class QuantityForm(pn.viewable.Viewer):
                 else:
                     new = U.from_display(float(new), dim, system)
             changes[self.FIELDS[e.name]] = new
-        if not self.session.update(changes):
+        self._last_ok = self.session.update(changes)
+        if not self._last_ok:
+            alert = self.session.alert
+            if len(events) == 1 and ("below the allowed" in alert or "above the allowed" in alert):
+                alert += self._range_text(events[0].name)
+            self.session.notify("danger", alert + " The box shows the previous value again.")
             self._pull()
 
+    # ------------------------------------------------------------------ text boxes
+    def _show(self, name: str) -> None:
+        value = getattr(self, name)
+        text = "" if value is None else (str(int(value)) if self._dimension(name) == "count" else fmt_number(value))
+        for box in self._boxes.get(name, []):
+            box._detf_shown = text
+            box.value = text
+
+    def type_text(self, name: str, text: str) -> bool:
+        """What a user typing `text` into the box of `name` does (the box's watcher calls this; tests too).
+        Returns True if the case took the value."""
+        dim, key = self._dimension(name), self.FIELDS[name]
+        system = self.session.units
+        label = QUANTITIES[key][0]
+        try:
+            value, note = parse_quantity(text, dim, system, key)
+            if dim == "count" and value is not None:
+                if value != int(value):
+                    raise InputError(f"{key}: {text.strip()!r} is not a whole number")
+                value = int(value)
+            if value is None and key != "numerics.damping":
+                raise InputError(f"{key}: a value is needed")
+        except InputError as exc:
+            self.session.notify("danger", f"Not applied: {exc}. {label} kept at the previous value.")
+            self._show(name)
+            return False
+        old = getattr(self, name)
+        if value == old:
+            self._show(name)
+            if note:
+                self.session.notify("info", f"{label}: {note}.")
+            return True
+        self._last_ok = False
+        setattr(self, name, value)  # -> _on_edit -> Session.update (refusal: message + snap back)
+        ok = self._last_ok
+        self._show(name)
+        if ok and note and self.session.alert_kind != "warning":
+            self.session.notify("info", f"{label}: {note}.")
+        return ok
+
+    def _text_box(self, name: str, **kw):
+        if self._boxes.get(name):
+            return self._boxes[name][0]  # one box per input (a test and the layout share it)
+        p = self.param[name]
+        box = pn.widgets.TextInput(label=p.label, description=p.doc, **kw)
+        box._detf_shown = None
+        self._boxes.setdefault(name, []).append(box)
+
+        def typed(event):
+            if event.new == getattr(box, "_detf_shown", None):
+                return  # our own redraw, not a user edit
+            self.type_text(name, event.new)
+        box.param.watch(typed, "value")
+        self._show(name)
+        return box
+
     def widget(self, name: str, **kw):
-        """The widget of parameter `name` (FloatInput for numbers, radio buttons for choices)."""
+        """The widget of parameter `name` (a text box for numbers, a select for choices)."""
         p = self.param[name]
         kw.setdefault("css_classes", [f"detf-{name.replace('_', '-')}"])  # a stable hook for browser tests
         if isinstance(p, param.Selector):
             return pn.widgets.Select.from_param(p, **kw)
         if isinstance(p, param.Boolean):
             return pn.widgets.Checkbox.from_param(p, **kw)
-        if isinstance(p, param.Integer):
-            return pn.widgets.IntInput.from_param(p, **kw)
-        return pn.widgets.FloatInput.from_param(p, **kw)
+        return self._text_box(name, **kw)

@@ -87,6 +87,7 @@ class SweepSettings(pn.viewable.Viewer):
         self.param.series_key.objects = {"none": "none", **{QUANTITIES[k][0]: k for k in SWEEPABLE}}
         self.key = keys[0]
         self._units = session.units
+        self._exact = {}  # range end -> (value shown, exact SI value) after a unit switch
         self._reset_range()
         session.param.watch(self._on_units, "units")
 
@@ -97,6 +98,7 @@ class SweepSettings(pn.viewable.Viewer):
     def _reset_range(self):
         lo, hi, n = self._sweepable[self.key]
         dim, system = self._dim(self.key), self.session.units
+        self._exact = {}
         self.param.update(start=U.to_display(lo, dim, system), stop=U.to_display(hi, dim, system), count=n)
         self._relabel()
 
@@ -112,18 +114,36 @@ class SweepSettings(pn.viewable.Viewer):
             self.param.series_values.label = U.with_unit("Values", self._dim(self.series_key), system)
 
     def _on_units(self, event):
+        """Show the range in the new units, rounded for reading (246.06 ft, not 246.062992126), while the
+        exact SI ends are kept: an untouched range sweeps the same values after SI -> field -> SI."""
+        from dashboard.forms import fmt_number
+
         old, new = event.old, event.new
         dim = self._dim(self.key)
-        conv = lambda v, d: U.to_display(U.from_display(v, d, old), d, new)  # noqa: E731
-        values = {"start": conv(self.start, dim), "stop": conv(self.stop, dim)}
+        values = {}
+        for name in ("start", "stop"):
+            si = self._si(name, old)
+            shown = float(fmt_number(U.to_display(si, dim, new)))
+            self._exact[name] = (shown, si)
+            values[name] = shown
         if self.series_key != "none" and self.series_values.strip():
             try:
-                sv = [conv(v, self._dim(self.series_key)) for v in self._series_numbers()]
-                values["series_values"] = ", ".join(f"{v:.6g}" for v in sv)
+                sdim = self._dim(self.series_key)
+                sv = [U.to_display(U.from_display(v, sdim, old), sdim, new) for v in self._series_numbers()]
+                values["series_values"] = ", ".join(fmt_number(v) for v in sv)
             except ValueError:
                 pass
         self.param.update(**values)
         self._relabel()
+
+    def _si(self, name: str, system: str) -> float:
+        """SI value of the range end `name`: the exact one kept at the last unit switch if the box still shows
+        it, else the box's value converted."""
+        shown, si = self._exact.get(name, (None, None))
+        value = getattr(self, name)
+        if shown is not None and value == shown:
+            return si
+        return float(U.from_display(float(value), self._dim(self.key), system))
 
     def _series_numbers(self):
         return [float(t) for t in self.series_values.replace(";", ",").split(",") if t.strip()]
@@ -132,8 +152,7 @@ class SweepSettings(pn.viewable.Viewer):
         """{'key', 'values' (SI list), 'series' (None or (key, SI list))}; raises ValueError on bad text."""
         system = self.session.units
         dim = self._dim(self.key)
-        values = np.linspace(self.start, self.stop, self.count)
-        values = [float(U.from_display(float(v), dim, system)) for v in values]
+        values = [float(v) for v in np.linspace(self._si("start", system), self._si("stop", system), self.count)]
         if self.key in ("drilling.rop_ref", "oscillator.frequency", "oscillator.shock_tool_stiffness",
                         "drilling.wob", "oscillator.force_amplitude") and min(values) <= 0:
             raise ValueError(f"{self._quantities[self.key][0]}: the range must be above zero")

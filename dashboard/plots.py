@@ -12,6 +12,7 @@ import holoviews.plotting.bokeh  # noqa: F401  (registers the bokeh options)
 import numpy as np
 
 from dashboard import units as U
+from dashboard.wording import err_text
 
 TOOL, BASE, ACCENT, PEAK, DIP, GREY = "#d95f02", "#1b9e77", "#7570b3", "#1a9850", "#d73027", "#999999"
 PALETTE = ["#d95f02", "#7570b3", "#1b9e77", "#e7298a", "#66a61e", "#e6ab02"]
@@ -44,7 +45,7 @@ def _frame_opts(backend, title="", framewise=True, height=HEIGHT, legend=True, x
                  bokeh=dict(responsive=True, height=height, framewise=framewise, toolbar="above",
                             active_tools=["box_zoom"], **({"legend_position": legend_position} if legend else {})),
                  mpl=dict(fig_inches=(9, 4.2), aspect=2.1, fontscale=1.1,
-                          **({"legend_position": "best"} if legend else {})))
+                          **({"legend_position": "right" if legend_position == "right" else "best"} if legend else {})))
 
 
 def _line(backend, color, dash="solid", width=2, alpha=1.0):
@@ -108,27 +109,36 @@ def wob_series(detf, system="si", backend="bokeh", transient=None, max_points=30
     m_tool, m_base = detf.tool.mean_wob * f, detf.baseline.mean_wob * f
     value, err = detf.value * f, detf.error * f
     t_end = float(detf.tool.time[-1])
+    # Labels go in head- and footroom added above and below the data, never over the WOB band.
+    y_max, y_min = float(max(base_w.max(), tool_w.max())), float(min(base_w.min(), tool_w.min()))
+    span = max(y_max - y_min, 1e-6)
+    top, bottom = y_max + 0.16 * span, y_min - 0.16 * span
+    label_x = (transient or 0.0) + 0.01 * t_end
     parts = []
     if transient:
         parts.append(_span(0, transient, backend))
-        parts.append(_text(transient / 2, max(base_w.max(), tool_w.max()), "start-up\n(discarded)", backend,
-                           color=GREY, size=9, halign="center", valign="top"))
+        parts.append(_text(transient / 2, top, "start-up (discarded)", backend, color=GREY, size=9, halign="center",
+                           valign="top"))
+        label_x = transient + 0.01 * t_end
     parts += [
         hv.Curve((base_t, base_w), t_dim, w_dim, label="without tool").opts(**_line(backend, BASE, width=1.2)),
         hv.Curve((tool_t, tool_w), t_dim, w_dim, label="with tool").opts(**_line(backend, TOOL, width=1.2, alpha=0.85)),
         hv.HLine(m_base).opts(**_line(backend, BASE, "dashed", 2.5)),
         hv.HLine(m_tool).opts(**_line(backend, TOOL, "dashed", 2.5)),
-        _text(transient or 0.0, m_tool, f" mean with tool {m_tool:.1f} {fu}", backend, color=TOOL),
-        _text(transient or 0.0, m_base, f" mean without {m_base:.1f} {fu}", backend, color=BASE, valign="top"),
+        _text(t_end, top, f"mean with tool (dashed) {m_tool:.1f} {fu}", backend, color=TOOL, halign="right",
+              valign="top"),
+        _text(t_end, bottom, f"mean without tool (dashed) {m_base:.1f} {fu}", backend, color=BASE, halign="right",
+              valign="bottom"),
     ]
     arrow_x = t_end * 0.5 if not transient else transient + (t_end - transient) * 0.5
     parts.append(hv.Segments([(arrow_x, m_base, arrow_x, m_tool)]).opts(
         **_opts(backend, dict(color=ACCENT), bokeh=dict(line_width=3), mpl=dict(linewidth=2.5))))
-    parts.append(_text(arrow_x, (m_base + m_tool) / 2, f"  DETF {value:+.2f} ± {err:.2f} {fu}", backend,
+    parts.append(_text(arrow_x, (m_base + m_tool) / 2, f"  DETF {value:+.2f} ± {err_text(err)} {fu}", backend,
                        color=ACCENT, size=11, valign="center"))
-    return hv.Overlay(parts).opts(**_frame_opts(backend, f"{title}: DETF = {value:.2f} ± {err:.2f} {fu}",
+    return hv.Overlay(parts).opts(**_frame_opts(backend, f"{title}: DETF = {value:.2f} ± {err_text(err)} {fu}",
                                                 framewise, legend=True, x=t_dim, y=w_dim,
-                                                legend_position="bottom_right"))
+                                                legend_position="right", ylim=(bottom - 0.04 * span,
+                                                                                  top + 0.04 * span)))
 
 
 def placement(sweep, system="si", backend="bokeh", framewise=True, current=None):
@@ -151,29 +161,49 @@ def placement(sweep, system="si", backend="bokeh", framewise=True, current=None)
         parts.append(_vline(d * fl, backend, DIP, "dotted"))
     y_top = float((table["detf_N"] + table["detf_err_N"]).max() * ff)
     y_bot = float((table["detf_N"] - table["detf_err_N"]).min() * ff)
+    span = max(y_top - y_bot, 1e-6)
+    x_max = float(max(table["value"].max() * fl, current * fl if current is not None else 0.0))
+    # Rows of labels in headroom above the data (recommended on top, current and the MWD limit below it)
+    # and footroom below it (the ¼λ / ½λ names), so no label sits on a curve or a marker.
+    row1, row2, foot = y_top + 0.30 * span, y_top + 0.14 * span, y_bot - 0.12 * span
+
+    def side(x):  # labels near the right edge extend to the left, so they are not cut off
+        return ("right", f"{{}} ") if x > 0.75 * x_max else ("left", f" {{}}")
+
     for n, d in enumerate(ov.get("peaks_m", [])):
-        parts.append(_text(d * fl, y_bot, f" {2 * n + 1}/4 λ", backend, color=PEAK, size=9))
+        parts.append(_text(d * fl, foot, f" {2 * n + 1}/4 λ", backend, color=PEAK, size=9, valign="center"))
     for n, d in enumerate(ov.get("dips_m", [])):
         half = n + 1  # dips at whole multiples of ½λ: ½λ, λ, 3/2 λ, 2λ ...
         label = "1/2 λ" if half == 1 else (f"{half // 2} λ" if half % 2 == 0 else f"{half}/2 λ")
-        parts.append(_text(d * fl, y_bot, f" {label.replace('1 λ', 'λ')}", backend, color=DIP, size=9))
-    parts.append(_text(MIN_DISTANCE_FROM_BIT * fl, y_top, f" ≥ {MIN_DISTANCE_FROM_BIT * fl:.0f} {lu} (MWD)", backend,
-                       color=DIP, size=9, valign="top"))
+        parts.append(_text(d * fl, foot, f" {label.replace('1 λ', 'λ')}", backend, color=DIP, size=9,
+                           valign="center"))
+    parts.append(_text(MIN_DISTANCE_FROM_BIT * fl, row2, f" ≥ {MIN_DISTANCE_FROM_BIT * fl:.0f} {lu} (MWD)", backend,
+                       color=DIP, size=9, valign="center"))
     parts += _families(table, sweep, system, backend, x_dim, y_dim, fl, ff)
     rec = sweep.recommendation
     if rec:
         rx, ry = rec["distance_m"] * fl, rec["detf_N"] * ff
+        first = "series" in table
         parts.append(_vline(rx, backend, ACCENT, "solid", 3, 0.5))
-        parts.append(hv.Scatter([(rx, ry)], x_dim, y_dim, label="recommended").opts(
+        parts.append(hv.Scatter([(rx, ry)], x_dim, y_dim,
+                                label="recommended (first curve)" if first else "recommended").opts(
             **_opts(backend, dict(color=ACCENT, marker="*"), bokeh=dict(size=22), mpl=dict(s=300))))
-        parts.append(_text(rx, ry, f"  recommended {rx:.0f} {lu}", backend, color=ACCENT, size=11))
+        h, f = side(rx)
+        parts.append(_text(rx, row1, f.format(f"recommended {rx:.0f} {lu}"), backend, color=ACCENT, size=11,
+                           halign=h, valign="center"))
     if current is not None:
-        parts.append(_vline(current * fl, backend, "black", "dashdot", 1.5, 0.6))
-        parts.append(_text(current * fl, y_top, " current", backend, color="black", size=9, valign="top"))
+        cx = current * fl
+        parts.append(_vline(cx, backend, "black", "dashdot", 1.5, 0.6))
+        h, f = side(cx)
+        if abs(cx - MIN_DISTANCE_FROM_BIT * fl) < 0.12 * x_max and h == "left":
+            h, f = "right", "{} "  # do not write over the MWD label
+        parts.append(_text(cx, row2, f.format(f"current {cx:.0f} {lu}"), backend, color="black", size=9,
+                           halign=h, valign="center"))
     lam = ov.get("wavelength_m")
     sub = f" (λ = {lam * fl:.0f} {lu} at {ov.get('frequency_hz', 0):g} Hz)" if lam else ""
     return hv.Overlay(parts).opts(**_frame_opts(backend, title + sub, framewise, x=x_dim, y=y_dim,
-                                                legend_position="bottom_right"))
+                                                legend_position="right", ylim=(foot - 0.06 * span,
+                                                                               row1 + 0.08 * span)))
 
 
 def _families(table, sweep, system, backend, x_dim, y_dim, fx, ff):
@@ -250,14 +280,19 @@ def static_profile(td, system="si", backend="bokeh", framewise=True, casing_shoe
 
 
 # ------------------------------------------------------------------------------------------------- inputs
+def section_azimuth(traj) -> float:
+    """The default vertical-section azimuth (degrees): from the wellhead towards the bit."""
+    end = traj.positions[-1]
+    return float(np.degrees(np.arctan2(end[1], end[0])) % 360) if np.hypot(end[0], end[1]) > 1 else 0.0
+
+
 def trajectory_plots(traj, system="si", backend="bokeh", azimuth=None, bit_depth=None, framewise=True):
     """Plan view (E, N), vertical section (VS, TVD) and DLS along MD of a trajectory."""
     lu, du = U.label("length", system), U.label("dls", system)
     fl = U.factor("length", system)
     pos = traj.positions
     if azimuth is None:
-        end = pos[-1]
-        azimuth = float(np.degrees(np.arctan2(end[1], end[0])) % 360) if np.hypot(end[0], end[1]) > 1 else 0.0
+        azimuth = section_azimuth(traj)
     north, east, tvd = pos[:, 0] * fl, pos[:, 1] * fl, pos[:, 2] * fl
     vs = traj.vertical_section(azimuth) * fl
     ed = hv.Dimension("east", label="East", unit=lu)
@@ -268,7 +303,7 @@ def trajectory_plots(traj, system="si", backend="bokeh", azimuth=None, bit_depth
             ).opts(**_opts(backend, dict(title="Plan view", show_grid=True),
                            bokeh=dict(responsive=True, height=320, framewise=framewise),
                            mpl=dict(aspect="equal")))
-    vsd = hv.Dimension("vs", label=f"Vertical section {azimuth:.0f}°", unit=lu)
+    vsd = hv.Dimension("vs", label=f"Vertical section {azimuth:.1f}°", unit=lu)
     tvdd = hv.Dimension("tvd", label="TVD", unit=lu)
     section = hv.Curve((vs, tvd), vsd, tvdd).opts(**_line(backend, ACCENT)).opts(
         **_opts(backend, dict(title="Vertical section", show_grid=True, invert_yaxis=True),

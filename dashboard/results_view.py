@@ -8,7 +8,7 @@ import holoviews as hv
 import panel as pn
 import param
 
-from dashboard import exports, plots
+from dashboard import exports, plots, wording
 from dashboard import units as U
 from engine.errors import InputError
 
@@ -41,6 +41,13 @@ class ExportBar(pn.viewable.Viewer):
         except InputError as exc:
             self.session.notify("warning", f"Nothing to export: {exc}")
             data = f"Nothing to export: {exc}\n".encode()
+        except Exception as exc:  # a failed render must still answer the click (else no download, no word)
+            import logging
+
+            logging.getLogger(__name__).exception("export failed")
+            self.session.notify("danger", f"Export of the {exports.PLOTS[self.plot]} as {self.fmt.upper()} failed: "
+                                          f"{type(exc).__name__}: {exc}")
+            data = f"Export failed: {type(exc).__name__}: {exc}\n".encode()
         self.download.filename = self._filename()
         return io.BytesIO(data)
 
@@ -131,15 +138,10 @@ class ResultsView(pn.viewable.Viewer):
         lu, fu = U.label("length", system), U.label("force", system)
         lines = []
         if s.detf is not None:
-            d, case = s.detf, s.result_cases["detf"]
-            lines.append(f"**DETF at {U.to_display(case.oscillator.distance_from_bit, 'length', system):.0f} {lu}:** "
-                         f"{U.to_display(d.value, 'force', system):.2f} ± {U.to_display(d.error, 'force', system):.2f} "
-                         f"{fu} (mean WOB {U.to_display(d.tool.mean_wob, 'force', system):.1f} with the tool, "
-                         f"{U.to_display(d.baseline.mean_wob, 'force', system):.1f} without)")
+            lines.append(wording.detf_line(s.detf, s.result_cases["detf"], system))
         if s.placement is not None and s.placement.recommendation:
-            r = s.placement.recommendation
-            lines.append(f"**Recommended placement: {U.to_display(r['distance_m'], 'length', system):.0f} {lu} from "
-                         f"the bit.** {r['reason']}")
+            head, text = wording.recommendation(s.placement.recommendation, system, s.placement)
+            lines.append(f"**{head}.** {text}")
         if any(s.is_stale(n) for n in ("detf", "placement")):
             lines.append("*The inputs changed since this run: press Run to update.*")
         return "\n\n".join(lines) or "Press **Run** to simulate the case: WOB with and without the tool, and the " \

@@ -163,7 +163,8 @@ def sweep_job(case: Case, spec: dict, result_name: str, label: str) -> Job:
 class Runner(param.Parameterized):
     """Runs a list of jobs for one session in a background thread, with progress and cancel.
 
-    Results replace the session's previous ones only when they arrive; a cancel or an error keeps them.
+    A run's results replace the session's previous ones together, when all its jobs are done; a cancel or an
+    error keeps the previous set (and resets the progress bar).
     """
 
     running = param.Boolean(default=False, doc="A run is in progress.")
@@ -217,7 +218,7 @@ class Runner(param.Parameterized):
     def cancel(self) -> None:
         if self.running:
             self._cancel.set()
-            self.status = "Cancelling…"
+            self.param.update(status="Cancelling…", progress=0)
 
     def wait(self, timeout: float | None = None) -> bool:
         """Join the run's thread (tests). True if it finished."""
@@ -227,20 +228,28 @@ class Runner(param.Parameterized):
         return True
 
     def _work(self, jobs: list[Job], cancel: threading.Event) -> None:
+        """Run the jobs in order, keeping their results staged: a run's results are published together
+        when its last job ends (one update of the session), so a cancel or an error drops them all and the
+        previous results stay intact as a set. (Finished jobs are still cached: a re-run is quick.)"""
         total = max(1.0, sum(j.runs for j in jobs))
         done_before = 0.0
         t0 = time.perf_counter()
         case = self.session.case
+        staged = {}
         for i, job in enumerate(jobs):
             prefix = f"{job.label}" + (f" (step {i + 1}/{len(jobs)})" if len(jobs) > 1 else "")
 
             def progress(done, n, job=job, prefix=prefix, before=done_before):
+                if cancel.is_set():
+                    return
                 frac = min(1.0, (before + min(done, job.runs)) / total)
                 text = f"{prefix}: run {int(round(done))}/{int(n)}"
-                self._post(lambda: self.param.update(progress=int(100 * frac), status=text), throttle=True)
+                self._post(lambda: self._progress(cancel, int(100 * frac), text), throttle=True)
 
-            self._post(lambda prefix=prefix: setattr(self, "status", f"{prefix}…"))
+            self._post(lambda prefix=prefix: self._progress(cancel, None, f"{prefix}…"))
             try:
+                if cancel.is_set():
+                    raise study.Cancelled()
                 result = job.compute(progress, cancel)
             except study.Cancelled:
                 self._finish("warning", "Run cancelled: previous results kept.")
@@ -250,17 +259,26 @@ class Runner(param.Parameterized):
                 return
             except Exception as exc:  # the server must keep serving whatever the engine does
                 log.exception("run failed")
-                self._finish("danger", f"Run failed ({job.label}): unexpected {type(exc).__name__}: {exc}")
+                self._finish("danger", f"Run failed ({job.label}): unexpected {type(exc).__name__}: {exc}. "
+                                       "Previous results kept.")
                 return
             done_before += job.runs
-            self._post(lambda job=job, result=result: self.session.set_result(job.result_name, result, case))
+            staged[job.result_name] = result
         elapsed = time.perf_counter() - t0
         cached = all(j.runs == 0 for j in jobs)
-        self._finish("success", f"Done in {elapsed:.1f} s" + (" (from cache)" if cached else "") + ".")
+        self._finish("success", f"Done in {elapsed:.1f} s" + (" (from cache)" if cached else "") + ".",
+                     results=staged, case=case)
 
-    def _finish(self, kind: str, text: str) -> None:
+    def _progress(self, cancel: threading.Event, value, text) -> None:
+        if cancel.is_set() or not self.running:
+            return  # a late post of a cancelled run must not overwrite "Cancelling…" / the reset bar
+        self.param.update(**({} if value is None else {"progress": value}), status=text)
+
+    def _finish(self, kind: str, text: str, results=None, case=None) -> None:
         def apply():
-            self.param.update(running=False, status=text, progress=100 if kind == "success" else self.progress)
+            if results:
+                self.session.set_results(results, case)
+            self.param.update(running=False, status=text, progress=100 if kind == "success" else 0)
             if kind != "success":
                 self.session.notify(kind, text)
         self._post(apply)

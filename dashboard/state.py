@@ -19,6 +19,7 @@ from engine.errors import InputError
 
 REPO = Path(__file__).resolve().parent.parent
 STUDY_CASE = REPO / "data" / "cases" / "study.json"
+EXTENSION_WARNING_M = 100.0  # bit this far below the last survey station: a yellow warning, not a success
 
 # Case key -> (label, display dimension, doc). The dimension names a `dashboard.units.DISPLAY` entry, or
 # "choice" / "bool" for non-numeric keys. This is the single list of user inputs the views and the report use.
@@ -136,7 +137,20 @@ class Session(param.Parameterized):
             self.notify("danger", f"Not applied: {exc}")
             return False
         self.alert = ""
+        self._warn_placement()
         return True
+
+    def _warn_placement(self) -> None:
+        """A yellow note when the tool sits inside the MWD limit (accepted, but advised against)."""
+        from dashboard import units as U
+        from engine.study import MIN_DISTANCE_FROM_BIT
+
+        d = self.case.oscillator.distance_from_bit
+        if d < MIN_DISTANCE_FROM_BIT:
+            u = U.label("length", self.units)
+            self.notify("warning", f"Distance from bit {U.to_display(d, 'length', self.units):.4g} {u} is inside the "
+                                   f"{U.to_display(MIN_DISTANCE_FROM_BIT, 'length', self.units):.4g} {u} MWD limit: "
+                                   "accepted, but the tool may disturb the MWD readings.")
 
     def set_string(self, components: list[dict]) -> bool:
         """Replace the string (component records from the bit up, SI numbers)."""
@@ -166,11 +180,22 @@ class Session(param.Parameterized):
         except InputError as exc:
             self.notify("danger", f"Survey {filename!r} refused, previous trajectory kept: {exc}")
             return False
+        from dashboard import units as U
+
         self.survey_source = filename
         self.survey_notes = list(table.notes)
         traj_notes = [n for n in self.trajectory.notes if n not in table.notes]
-        self.notify("success", f"Survey {filename!r} loaded: {len(table.md)} stations to MD "
-                               f"{table.md[-1]:.1f} m." + "".join(f" {n}." for n in traj_notes))
+        lu = U.label("length", self.units)
+        last = float(table.md[-1])
+        extension = self.case.bit_depth - last
+        text = (f"Survey {filename!r} loaded: {len(table.md)} stations to MD "
+                f"{U.to_display(last, 'length', self.units):,.1f} {lu}.")
+        if extension > EXTENSION_WARNING_M:
+            self.notify("warning", text + f" Check the bit depth: the bit is "
+                                          f"{U.to_display(extension, 'length', self.units):,.0f} {lu} below the last "
+                                          "station, so the last tangent is extended that far (no survey there).")
+            return True
+        self.notify("success", text + "".join(f" {n}." for n in traj_notes))
         return True
 
     def load_case_bytes(self, data: bytes, filename: str) -> bool:
@@ -199,6 +224,10 @@ class Session(param.Parameterized):
         """Store a result ('detf', 'placement' or 'sweep') computed for `case`."""
         self.result_cases = dict(self.result_cases, **{name: case})
         setattr(self, name, value)
+
+    def set_results(self, results: dict, case: Case) -> None:
+        """Store several results computed for `case` in one update (the views redraw once, as a set)."""
+        self.param.update(result_cases=dict(self.result_cases, **{n: case for n in results}), **results)
 
     def is_stale(self, name: str) -> bool:
         """True if the result was computed for a different case than the current one."""

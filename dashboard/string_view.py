@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 
 import holoviews as hv
 import pandas as pd
@@ -16,6 +17,7 @@ from dashboard.results_view import framewise
 from engine.case import COMPONENT_KEYS
 
 G = 9.80665
+HEADER_WRAP = {"columnDefaults": {"headerWordWrap": True}}  # Tabulator option: titles wrap, not cut
 DEFAULT_JOINT = 9.144  # m (30 ft): the joint length given to a row switched to joints
 
 
@@ -29,6 +31,24 @@ def _columns(system):
 
 _DIMS = {"od": "diameter", "id": "diameter", "joint_length": "length", "length": "length",
          "linear_mass": "linear_mass"}
+
+
+def _row_name(i: int) -> str:
+    """Table wording of the engine's 0-based component index: 0 -> 'row 1 (at the bit)'."""
+    return f"row {i + 1}" + (" (at the bit)" if i == 0 else "")
+
+
+def row_wording(message: str, system: str = "si") -> str:
+    """'string[0].length: ...' -> 'row 1 (at the bit), Length (m): ...' (the table's 1-based rows and titles)."""
+    cols = _columns(system)
+
+    def sub(m):
+        i, key = int(m.group(1)), m.group(2)
+        name = _row_name(i)
+        if key:
+            name += f", {cols.get(key, key.replace('_', ' '))}"
+        return name
+    return re.sub(r"string\[(\d+)\](?:\.(\w+))?", sub, message)
 
 
 class StringView(pn.viewable.Viewer):
@@ -47,20 +67,23 @@ class StringView(pn.viewable.Viewer):
                                        styles={"font-size": "0.85em", "color": "#555"})
         self.param.library_item.objects = list(self.library)
         self.library_item = next(iter(self.library))
-        self.table = pn.widgets.Tabulator(self._frame(), show_index=False, selectable=1, height=200,
+        # Headers wrap (and carry no sort arrow), so the units in them are never cut to "Linear …".
+        self.table = pn.widgets.Tabulator(self._frame(), show_index=False, selectable=1, height=230,
                                           sizing_mode="stretch_width", layout="fit_columns", theme="simple",
+                                          configuration=HEADER_WRAP, sortable=False,
                                           editors={"To surface": {"type": "tickCross"}},
                                           formatters=self._formatters())
         self.table.on_edit(self._on_edit)
         self.add_button = pn.widgets.Button(label="Insert above selected row", color="primary")
         self.remove_button = pn.widgets.Button(label="Remove selected row", color="light")
-        self.add_button.on_click(lambda e: self.insert(self.library_item, self._selected()))
+        self.add_button.on_click(lambda e: self._insert_clicked())
         self.remove_button.on_click(lambda e: self.remove(self._selected()))
         self.totals = pn.pane.Markdown(self._totals(), sizing_mode="stretch_width", margin=(0, 10))
         self._pipe = hv.streams.Pipe(data=self._payload())
         self.diagram = hv.DynamicMap(lambda data: framewise(plots.string_diagram(**data)), streams=[self._pipe])
         self._show_source()
         session.param.watch(self._refresh, ["case", "units"])
+        session.param.watch(lambda *e: self._show_source(), "units")
 
     # ----------------------------------------------------------------- table <-> case
     def _records(self) -> list[dict]:
@@ -90,7 +113,10 @@ class StringView(pn.viewable.Viewer):
         from bokeh.models.widgets.tables import BooleanFormatter, NumberFormatter
 
         cols = _columns(self.session.units)
-        f = {cols[k]: NumberFormatter(format="0.0") for k in ("od", "id", "linear_mass")}
+        # Pipe sizes are read to 3 decimals in inches (4.276 in), to 0.1 mm in SI.
+        dia = "0.000" if self.session.units == "field" else "0.0"
+        f = {cols["od"]: NumberFormatter(format=dia), cols["id"]: NumberFormatter(format=dia),
+             cols["linear_mass"]: NumberFormatter(format="0.00")}
         f.update({cols["joint_length"]: NumberFormatter(format="0.00"), cols["length"]: NumberFormatter(format="0,0.0"),
                   cols["joints"]: NumberFormatter(format="0"), cols["to_surface"]: BooleanFormatter()})
         return f
@@ -112,11 +138,22 @@ class StringView(pn.viewable.Viewer):
         elif key in ("od", "id", "linear_mass"):
             rec[key] = None if value is None else U.from_display(float(value), _DIMS[key], system)
         elif key in ("joints", "joint_length"):
+            if key == "joints" and value is not None:
+                try:
+                    number = float(value)
+                except (TypeError, ValueError):
+                    number = float("nan")
+                if not math.isfinite(number) or number != int(number) or number < 1:
+                    self.session.notify("danger", f"String not applied: {_row_name(event.row)}, Joints: "
+                                                  f"{value!r} is not a whole number of joints (1 or more).")
+                    self.table.value = self._frame()
+                    return
+                value = int(number)
             for k in ("length", "to_surface"):
                 rec.pop(k, None)
             rec.setdefault("joint_length", DEFAULT_JOINT)
             rec.setdefault("joints", 1)
-            rec[key] = (int(value) if key == "joints" else U.from_display(float(value), "length", system)) \
+            rec[key] = (value if key == "joints" else U.from_display(float(value), "length", system)) \
                 if value is not None else None
         elif key == "length":
             for k in ("joints", "joint_length", "to_surface"):
@@ -130,8 +167,23 @@ class StringView(pn.viewable.Viewer):
             else:
                 rec["length"] = U.from_display(float(self.table.value.iloc[event.row][_columns(system)["length"]]),
                                                "length", system)
-        if not self.session.set_string(records):
+        if not self._set_string(records):
             self.table.value = self._frame()  # refused: show the case's string again
+
+    def _set_string(self, records) -> bool:
+        """Session.set_string, with the engine's 0-based 'string[0].length' worded as the table's rows."""
+        ok = self.session.set_string(records)
+        if not ok:
+            self.session.notify("danger", row_wording(self.session.alert, self.session.units))
+        return ok
+
+    def _insert_clicked(self):
+        row = self._selected()
+        if row is None:
+            self.session.notify("warning", "Select a row of the string table first: the library part is inserted "
+                                           "above it (row 1 is at the bit).")
+            return False
+        return self.insert(self.library_item, row)
 
     def insert(self, name: str, below: int | None = None) -> bool:
         """Insert library component `name` above row `below` (None: just below the 'to surface' row)."""
@@ -145,7 +197,7 @@ class StringView(pn.viewable.Viewer):
         else:
             at = below + 1
         records.insert(at, rec)
-        if self.session.set_string(records):
+        if self._set_string(records):
             self.table.selection = [at]
             return True
         return False
@@ -159,7 +211,7 @@ class StringView(pn.viewable.Viewer):
             self.session.notify("warning", "The string needs at least one component.")
             return False
         records.pop(row)
-        return self.session.set_string(records)
+        return self._set_string(records)
 
     # ----------------------------------------------------------------- display
     def _payload(self):
@@ -190,8 +242,27 @@ class StringView(pn.viewable.Viewer):
     @param.depends("library_item", watch=True)
     def _show_source(self):
         e = self.library.get(self.library_item, {})
-        bits = [f"OD {e.get('od')}", f"ID {e.get('id')}", f"{e.get('linear_mass')}"]
-        self.source.object = f"{' · '.join(bits)}. *Source:* {e.get('source', 'n/a')}"
+        system = self.session.units
+
+        def shown(key, dim, digits):
+            raw = e.get(key)
+            if raw is None:
+                return None
+            try:
+                from engine.units import to_si
+                si = to_si(raw, "length" if dim in ("diameter", "length") else dim, f"library.{key}")
+            except Exception:
+                return str(raw)
+            return f"{U.to_display(si, dim, system):.{digits}f} {U.label(dim, system)}"
+
+        dia = 3 if system == "field" else 1
+        bits = [f"OD {shown('od', 'diameter', dia)}", f"ID {shown('id', 'diameter', dia)}",
+                shown("linear_mass", "linear_mass", 1)]
+        if e.get("length") is not None:
+            bits.append(f"length {shown('length', 'length', 2)}")
+        elif e.get("joint_length") is not None:
+            bits.append(f"joints of {shown('joint_length', 'length', 2)}")
+        self.source.object = f"{' · '.join(b for b in bits if b)}. *Source:* {e.get('source', 'n/a')}"
 
     def _refresh(self, *events):
         self.table.param.update(value=self._frame(), formatters=self._formatters())

@@ -10,6 +10,7 @@ from dashboard import plots
 from dashboard.exports import trajectory_frame
 from dashboard.forms import QuantityForm, quantity
 from dashboard.results_view import framewise
+from dashboard.string_view import HEADER_WRAP
 from engine.survey_io import MAX_SURVEY_BYTES
 
 ACCEPTED = [".csv", ".tsv", ".txt", ".xlsx", ".xlsm", ".las"]
@@ -21,27 +22,70 @@ class TrajectoryView(QuantityForm):
     bit_depth = quantity("bit_depth")
     md_unit = param.Selector(default="auto", objects=["auto", "m", "ft", "usft"], label="MD unit if the file has none",
                              doc="Used only when the file states no depth unit (then metres are assumed).")
-    vs_azimuth = param.Number(default=None, allow_None=True, bounds=(0, 360), label="Vertical-section azimuth (°)",
-                              doc="Blank: towards the bit.")
+    vs_azimuth = param.Number(default=None, allow_None=True, softbounds=(0, 360),
+                              label="Vertical-section azimuth (°)", doc="Blank: towards the bit.")
 
     FIELDS = {"bit_depth": "bit_depth"}
 
     def __init__(self, session, **params):
         super().__init__(session, **params)
-        self.upload = pn.widgets.FileDropper(
-            accepted_filetypes=ACCEPTED, multiple=False, max_file_size=f"{MAX_SURVEY_BYTES // (1024 * 1024)}MB",
-            chunk_size=500_000, layout="compact", sizing_mode="stretch_width", height=90)
-        self._seen = {}
-        self.upload.param.watch(self._on_upload, "value")
+        self.upload_box = pn.Column(sizing_mode="stretch_width", margin=0)
+        self._new_dropper()
+        self.azimuth_box = pn.widgets.TextInput(label=self.param.vs_azimuth.label, width=200,
+                                                description=self.param.vs_azimuth.doc,
+                                                css_classes=["detf-vs-azimuth"])
+        self.azimuth_box.param.watch(self._on_azimuth_text, "value")
         self.table = pn.widgets.Tabulator(trajectory_frame(session.trajectory, session.units), disabled=True,
                                           show_index=False, height=280, sizing_mode="stretch_width",
-                                          layout="fit_columns", theme="simple",
+                                          layout="fit_columns", configuration=HEADER_WRAP, sortable=False, theme="simple",
                                           formatters=self._formatters())
         self.source = pn.pane.Markdown(self._source_text(), sizing_mode="stretch_width", margin=(0, 10))
         self._pipe = hv.streams.Pipe(data=self._payload())
         self._maps = [hv.DynamicMap(lambda data, i=i: framewise(self._plot(data)[i]), streams=[self._pipe])
                       for i in range(3)]
         session.param.watch(self._refresh, ["trajectory", "units", "survey_source", "survey_notes"])
+        self._show_azimuth()
+
+    def _new_dropper(self):
+        """A fresh, empty dropper (after a refused file the old one would still say 'Upload complete').
+
+        No MIME filter: browsers give .las/.txt/.tsv no type or text/plain, so FilePond's type check refused
+        good surveys. The extension is checked here and the engine's reader decides; the size limit stays
+        in the browser."""
+        self.upload = pn.widgets.FileDropper(
+            accepted_filetypes=[], multiple=False, max_file_size=f"{MAX_SURVEY_BYTES // (1024 * 1024)}MB",
+            chunk_size=500_000, layout="compact", sizing_mode="stretch_width", height=90,
+            css_classes=["detf-survey-dropper"])
+        self._seen = {}
+        self.upload.param.watch(self._on_upload, "value")
+        self.upload_box.objects = [self.upload]
+
+    def _used_azimuth(self) -> float:
+        return plots.section_azimuth(self.session.trajectory) if self.vs_azimuth is None else self.vs_azimuth
+
+    def _on_azimuth_text(self, event):
+        text = (event.new or "").strip().replace("°", "")
+        if text == "":
+            self.vs_azimuth = None
+            return
+        try:
+            value = float(text)
+            if not 0 <= value <= 360:
+                raise ValueError
+        except ValueError:
+            self.session.notify("danger", f"Vertical-section azimuth {event.new!r} not applied: give degrees "
+                                          "from 0 to 360, or leave blank for the direction of the bit.")
+            self._show_azimuth()
+            return
+        self.vs_azimuth = value
+
+    def _show_azimuth(self):
+        auto = self.vs_azimuth is None
+        self.azimuth_box.placeholder = f"{self._used_azimuth():.1f} (towards the bit)"
+        self.azimuth_box.label = ("Vertical-section azimuth (°), blank: towards the bit" if auto
+                                 else "Vertical-section azimuth (°)")
+        if not auto and self.azimuth_box.value.strip() == "":
+            self.azimuth_box.value = f"{self.vs_azimuth:g}"
 
     def _formatters(self):
         from bokeh.models.widgets.tables import NumberFormatter
@@ -62,6 +106,7 @@ class TrajectoryView(QuantityForm):
         self.table.param.update(value=trajectory_frame(self.session.trajectory, self.session.units),
                                 formatters=self._formatters())
         self.source.object = self._source_text()
+        self._show_azimuth()
 
     def _source_text(self) -> str:
         s = self.session
@@ -76,11 +121,21 @@ class TrajectoryView(QuantityForm):
         # The dropper keeps every file it was given (in one dict, changed in place): read only new ones.
         files = {n: d for n, d in (event.new or {}).items() if self._seen.get(n) is not d}
         self._seen = dict(event.new or {})
+        refused = False
         for name, data in files.items():
+            ext = ("." + name.rsplit(".", 1)[-1].lower()) if "." in name else ""
+            if ext not in ACCEPTED:
+                self.session.notify("danger", f"Survey {name!r} refused, previous trajectory kept: "
+                                              f"{ext or 'no extension'} is not a survey export "
+                                              f"(give {', '.join(ACCEPTED)}).")
+                refused = True
+                continue
             if isinstance(data, str):  # FileDropper decodes text/* uploads as UTF-8: give the reader bytes
                 data = data.encode("utf-8")
             md_unit = None if self.md_unit == "auto" else self.md_unit
-            self.session.upload_survey(data, name, md_unit=md_unit)
+            refused |= not self.session.upload_survey(data, name, md_unit=md_unit)
+        if refused:
+            self._new_dropper()  # clear the dropper's green "Upload complete" next to the red refusal
 
     def __panel__(self):
         help_text = pn.pane.Markdown(
@@ -89,11 +144,11 @@ class TrajectoryView(QuantityForm):
             "`Measured Depth ( ft )`, `Incl`, `Azimuth Grid ( deg )`) after any title block.",
             sizing_mode="stretch_width", margin=(0, 10), styles={"font-size": "0.9em"})
         inputs = pn.Column(
-            pn.pane.Markdown("#### Survey", margin=(0, 10)), help_text, self.upload,
+            pn.pane.Markdown("#### Survey", margin=(0, 10)), help_text, self.upload_box,
             pn.Row(pn.widgets.Select.from_param(self.param.md_unit, width=170),
                    self.widget("bit_depth", width=170)),
             self.source,
-            pn.widgets.FloatInput.from_param(self.param.vs_azimuth, width=200),
+            self.azimuth_box,
             width=400,
         )
         plan, section, dls = (pn.pane.HoloViews(m, sizing_mode="stretch_width", height=330 if i < 2 else 240,

@@ -234,7 +234,9 @@ def test_good_survey_exports_upload(app, name):
     assert app.session.upload_survey(data, name), app.session.alert
     s = app.session
     assert s.survey_source == name
-    assert s.alert_kind == "success"
+    assert s.alert_kind in ("success", "warning"), s.alert
+    if s.alert_kind == "warning":  # the bit is >100 m below the last station: said, with the length
+        assert "below the last station" in s.alert and " m below" in s.alert
     assert s.trajectory.md[-1] <= s.case.bit_depth
     assert len(app.trajectory.table.value) == len(s.trajectory.md)
 
@@ -360,3 +362,222 @@ def test_decimation_keeps_the_extremes():
     x2, y2 = plots.decimate(t, y, 2000)
     assert len(x2) <= 2000 and y2.max() == y.max() and y2.min() == y.min()
     assert np.all(np.diff(x2) > 0)
+
+
+# ------------------------------------------------------------------------------------------ trial fixes
+def test_cancel_mid_run_publishes_nothing_and_resets_the_progress_bar(ran_app):
+    """A run's results are published as a set: when a later job of the run is cancelled, the WOB comparison
+    that its first job already computed is NOT shown (it would mix two runs with the old placement curve);
+    the previous results all stay and the progress bar goes back to 0."""
+    from engine import study
+
+    a = ran_app
+    old = (a.session.detf, a.session.placement, a.session.sweep)
+    assert a.session.update({"oscillator.force_amplitude": 23000.0})
+
+    def cancelled(progress, cancel):
+        raise study.Cancelled()
+    jobs = [runs.detf_job(a.session.case), runs.Job("Placement sweep", "placement", cancelled, 1)]
+    assert a.runner.start(jobs, blocking=True)
+    assert "cancelled" in a.runner.status.lower()
+    assert (a.session.detf, a.session.placement, a.session.sweep) == old
+    assert a.runner.progress == 0 and not a.runner.running
+    a.session.update({"oscillator.force_amplitude": 20000.0})
+
+
+@pytest.mark.parametrize("name, text, key", [("friction_open", "2", "hole.friction_open"),
+                                             ("mud_density", "100", "mud.density"),
+                                             ("wob_threshold", "80", "drilling.wob"),
+                                             ("force", "-10", "oscillator.force_amplitude"),
+                                             ("frequency", "0", "oscillator.frequency")])
+def test_out_of_range_number_shows_the_engine_message_then_reverts(app, name, text, key):
+    """An out-of-range value typed in a number box reaches the engine (no widget bound swallows it): the
+    red alert carries the engine's message naming the key (with the allowed range in display units for a
+    bound), the case is unchanged and the box shows the previous value again."""
+    form = app.oscillator if name in app.oscillator.FIELDS else app.operation
+    before_key = app.session.case.key
+    box = form.widget(name)
+    before_text = box.value
+    assert form.param[name].bounds is None  # soft bounds only
+    box.value = text  # what the browser sends
+    assert app.session.alert_kind == "danger"
+    assert key in app.session.alert and "previous value" in app.session.alert, app.session.alert
+    assert app.session.case.key == before_key
+    assert box.value == before_text
+    if name in ("friction_open", "mud_density", "force", "frequency"):
+        assert "Allowed:" in app.session.alert
+
+
+def test_units_typed_into_a_number_box_are_converted_not_dropped(app):
+    """'13.5klbf' in Slide WOB (kN) is converted (60.051 kN, shown in the box and in a note), never read as
+    13.5 kN; a unit of the wrong dimension or garbage is refused with a message."""
+    box = app.operation.widget("wob")
+    box.value = "13.5klbf"
+    assert app.session.case.drilling.wob == pytest.approx(13.5 * 4448.2216, rel=1e-6)
+    assert box.value == "60.051"
+    assert app.session.alert_kind == "info" and "60.051 kN" in app.session.alert
+    key = app.session.case.key
+    box.value = "13.5 kg"
+    assert app.session.alert_kind == "danger" and "drilling.wob" in app.session.alert
+    box.value = "abc"
+    assert app.session.alert_kind == "danger" and app.session.case.key == key
+    assert box.value == "60.051"
+    app.session.units = "field"
+    dist = app.oscillator.widget("distance")
+    dist.value = "100 m"
+    assert app.session.case.oscillator.distance_from_bit == pytest.approx(100.0)
+    assert dist.value == "328.08"
+
+
+def test_unit_round_trip_rounds_the_display_and_leaves_the_case_unchanged(app):
+    """Field units show rounded values (659.45 ft, 4.4962 klbf, not 659.448818898); a SI -> field -> SI
+    switch writes nothing back: case.key and the sweep ranges are unchanged and the boxes show 201, 20."""
+    key = app.session.case.key
+    specs = app.placement_settings.spec(), app.sweep_settings.spec()
+    app.session.units = "field"
+    assert app.oscillator.widget("distance").value == "659.45"
+    assert app.oscillator.widget("force").value == "4.4962"
+    assert app.placement_settings.start == 246.06 and app.placement_settings.stop == 984.25
+    app.session.units = "si"
+    assert app.session.case.key == key
+    assert (app.placement_settings.spec(), app.sweep_settings.spec()) == specs
+    assert app.oscillator.widget("distance").value == "201"
+    assert app.oscillator.widget("force").value == "20"
+
+
+def test_recommendation_text_is_in_the_display_units(ran_app):
+    """The headline and the recommendation are worded by the dashboard from the engine's numbers: in field
+    units they read ft and klbf (no kN, no m), the mean WOBs carry units and the error is not '0.00'."""
+    s = ran_app.session
+    s.units = "field"
+    try:
+        text = ran_app.results.summary.object
+        assert " ft from the bit" in text and "klbf" in text and " kN" not in text and " m " not in text
+        assert "klbf with the tool" in text and "klbf without" in text
+        assert "± 0.00 " not in text
+        report = exports.report_html(s).decode()
+        assert "klbf" in report[report.index("Recommended placement"):][:600]
+    finally:
+        s.units = "si"
+    from dashboard.wording import pm
+    assert pm(34_430.0, 13.3, "force", "field") == "7.74 ± 0.003 klbf"
+
+
+def test_placement_family_has_a_legend_and_the_recommendation_names_its_curve(app):
+    """With a second parameter (two shock-tool stiffnesses) the placement plot labels each curve with its
+    value and unit (a legend, as in the parameter sweep), and the recommendation says which curve it uses."""
+    app.placement_settings.param.update(series_key="oscillator.shock_tool_stiffness", series_values="20, 40")
+    assert app.run(blocking=True), app.session.alert
+    place = plots.placement(app.session.placement, "si", current=201.0)
+    labels = {el.label for el in place if type(el).__name__ == "Curve"}
+    assert labels == {"Shock-tool stiffness 20 MN/m", "Shock-tool stiffness 40 MN/m"}
+    assert any(el.label == "recommended (first curve)" for el in place)
+    assert place.opts.get("plot", "bokeh").kwargs["legend_position"] == "right"
+    assert "for Shock-tool stiffness 20 MN/m" in app.results.summary.object
+
+
+def test_plot_labels_sit_outside_the_data(ran_app):
+    """Labels are in head/footroom: the WOB means and 'start-up' above or below all WOB samples; on the
+    placement plot 'recommended' is above every DETF ± error, on another row than 'current'."""
+    s = ran_app.session
+    wob = plots.wob_series(s.detf, "si", transient=1.0)
+    w = np.concatenate([s.detf.tool.wob, s.detf.baseline.wob]) / 1e3
+    texts = {el.text: el.y for el in wob if type(el).__name__ == "Text"}
+    for t, y in texts.items():
+        if t.startswith("mean") or t.startswith("start-up"):
+            assert y > w.max() or y < w.min(), t
+    place = plots.placement(s.placement, "si", current=201.0)
+    t = s.placement.table
+    top = ((t["detf_N"] + t["detf_err_N"]).max()) / 1e3
+    texts = {el.text.strip(): el.y for el in place if type(el).__name__ == "Text"}
+    rec = next(y for k, y in texts.items() if k.startswith("recommended"))
+    cur = next(y for k, y in texts.items() if k.startswith("current"))
+    assert rec > top and cur > top and rec != cur
+
+
+def test_html_export_loads_nothing_from_the_network(ran_app):
+    """A standalone HTML export links no CDN (no Panel CSS, bootstrap or MathJax): every script is inline."""
+    import re
+
+    page = exports.export("placement", "html", ran_app.session).decode()
+    tags = re.findall(r"<(?:script|link|img)\b[^>]*>", page)
+    assert not [t for t in tags if re.search(r"\b(src|href)\s*=", t)], tags
+    assert "bootstrap.min.css" not in page and "loading.css" not in page
+
+
+def test_survey_extended_far_below_the_last_station_is_a_warning(app):
+    """A survey ending 300 m above the bit loads, as a yellow warning naming the extension length."""
+    text = "MD,Inc,Azi\n0,0,0\n1000,30,30\n2000,60,30\n3000,88,30\n3834,90,30\n"  # bit at 4134 m
+    assert app.session.upload_survey(text.encode(), "short.csv"), app.session.alert
+    assert app.session.alert_kind == "warning"
+    assert "300 m below the last station" in app.session.alert
+
+
+def test_dropper_accepts_any_type_and_is_cleared_after_a_refusal(app):
+    """The dropper has no MIME filter (browsers give .las none); after a refused file the dropper is a new,
+    empty one (no green 'Upload complete' beside the red refusal); a wrong extension is refused by name."""
+    view = app.trajectory
+    assert view.upload.accepted_filetypes == [] and view.upload.max_file_size == "5MB"
+    first = view.upload
+    bad = (DASH_DATA / "md_not_increasing.csv").read_bytes()
+    view._on_upload(SimpleNamespace(new={"md_not_increasing.csv": bad}))
+    assert app.session.alert_kind == "danger"
+    assert view.upload is not first and view.upload_box.objects == [view.upload]
+    view._on_upload(SimpleNamespace(new={"photo.png": b"xx"}))
+    assert ".png is not a survey export" in app.session.alert
+    las = (SURVEYS / "survey_las20.las").read_text()
+    view.upload.value = {"survey_las20.las": las}
+    view._on_upload(SimpleNamespace(new={"survey_las20.las": las}))
+    assert app.session.survey_source == "survey_las20.las"
+
+
+def test_string_errors_use_table_rows_and_joints_must_be_whole(app):
+    """Engine messages 'string[0].od' read 'row 1 (at the bit), OD (mm)'; 2.5 joints is refused with a
+    message (not truncated to 2); Insert with no row selected asks for a selection and changes nothing."""
+    from dashboard.string_view import row_wording
+
+    assert row_wording("string[0].od: 300 mm does not fit", "si").startswith("row 1 (at the bit), OD (mm)")
+    assert row_wording("string[2].length: bad").startswith("row 3, Length (m)")
+    view = app.string
+    key = app.session.case.key
+    view._on_edit(SimpleNamespace(column="Joints", row=1, value=2.5, old=246))
+    assert app.session.case.key == key and "whole number" in app.session.alert and "row 2" in app.session.alert
+    view.table.selection = []
+    assert view._insert_clicked() is False
+    assert "Select a row" in app.session.alert and app.session.case.key == key
+    records = view._records()
+    records[0]["od"] = 0.5
+    assert not view._set_string(records)
+    assert "row 1 (at the bit)" in app.session.alert and "string[0]" not in app.session.alert
+
+
+def test_string_table_headers_and_library_text_follow_the_units(app):
+    """Column titles wrap instead of being cut (units visible); in field units pipe sizes have 3 decimals (4.276 in); the
+    library description is in the session's units (mm in SI, in in field)."""
+    view = app.string
+    assert view.table._configuration["columnDefaults"]["headerWordWrap"] is True
+    assert app.trajectory.table._configuration["columnDefaults"]["headerWordWrap"] is True
+    view.library_item = "5in DP 19.5ppf S-135 NC50"
+    assert "108.6 mm" in view.source.object and " in " not in view.source.object.split("*Source")[0]
+    app.session.units = "field"
+    assert view.table.formatters["ID (in)"].format == "0.000"
+    assert "4.276 in" in view.source.object
+
+
+def test_distance_inside_the_mwd_limit_is_a_yellow_note(app):
+    """A placement under 75 m is accepted (the engine allows it) with a warning about the MWD limit."""
+    box = app.oscillator.widget("distance")
+    box.value = "50"
+    assert app.session.case.oscillator.distance_from_bit == pytest.approx(50.0)
+    assert app.session.alert_kind == "warning" and "inside the 75 m MWD limit" in app.session.alert
+
+
+def test_vertical_section_azimuth_box_shows_the_value_used(app):
+    """With the azimuth left blank the box shows the azimuth the plot uses (towards the bit), e.g. '30.0'."""
+    view = app.trajectory
+    az = plots.section_azimuth(app.session.trajectory)
+    assert f"{az:.1f}" in view.azimuth_box.placeholder
+    view.azimuth_box.value = "45"
+    assert view.vs_azimuth == 45.0
+    view.azimuth_box.value = "400"
+    assert app.session.alert_kind == "danger" and view.vs_azimuth == 45.0

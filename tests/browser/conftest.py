@@ -61,7 +61,8 @@ def server_url():
     deadline = time.time() + 90
     while True:
         try:
-            with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=2):
+            # A static file: the server is up without building a session (all six tabs render at once).
+            with urllib.request.urlopen(f"http://127.0.0.1:{port}/static/js/bokeh.min.js", timeout=5):
                 break
         except OSError:
             if proc.poll() is not None or time.time() > deadline:

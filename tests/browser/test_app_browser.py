@@ -6,25 +6,33 @@ go to /tmp/detf-browser/ (DETF_SCREENSHOTS).
 """
 from __future__ import annotations
 
+import re
 import time
 from pathlib import Path
 
 import pytest
+from playwright.sync_api import expect
 
 pytestmark = pytest.mark.browser
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 GOOD = DATA / "surveys" / "mwd_contractor_m.csv"
+LAS = DATA / "surveys" / "survey_las20.las"
 BAD = DATA / "dashboard" / "md_not_increasing.csv"
 LOAD_TIMEOUT = 90_000
 RUN_TIMEOUT = 150_000
 
 
 def open_app(page, url):
-    """Open the app and start collecting console errors and page errors into page.detf_errors."""
+    """Open the app and start collecting console errors, page errors, failed requests and any request
+    leaving the server (a rig site has no internet) into page.detf_errors."""
     errors = []
+    host = url.split("/")[2]
     page.on("console", lambda m: errors.append(f"console {m.type}: {m.text}") if m.type == "error" else None)
     page.on("pageerror", lambda e: errors.append(f"page error: {e}"))
+    page.on("requestfailed", lambda r: errors.append(f"request failed: {r.url} ({r.failure})"))
+    page.on("request", lambda r: errors.append(f"external request: {r.url}")
+            if r.url.startswith("http") and r.url.split("/")[2] != host else None)
     page.detf_errors = errors
     page.goto(url)
     page.get_by_text("Press Run to simulate the case").wait_for(timeout=LOAD_TIMEOUT)
@@ -93,6 +101,38 @@ def test_survey_upload_good_then_bad(page, server_url, shots):
     assert page.detf_errors == []
 
 
+def test_las_survey_is_accepted_at_the_upload_box(page, server_url, shots):
+    """A LAS 2.0 survey (browsers give .las no MIME type) passes the upload box and its stations show;
+    the dropper is not refusing it by type."""
+    open_app(page, server_url)
+    tab(page, "Trajectory")
+    page.locator("input.filepond--browser").set_input_files(str(LAS))
+    page.get_by_text("Survey 'survey_las20.las' loaded").wait_for(timeout=30_000)
+    page.get_by_text("survey_las20.las —").wait_for()
+    assert not page.get_by_text("File is of invalid type").is_visible()
+    shots(page, "02b_survey_las")
+    assert page.detf_errors == []
+
+
+def test_out_of_range_and_units_in_number_boxes(page, server_url, shots):
+    """Friction 2 typed in a box gives the engine's red message and the box reverts to 0.35; '13.5klbf' in
+    Slide WOB (kN) becomes 60.051 kN with a note; field units show rounded values (659.45 ft)."""
+    open_app(page, server_url)
+    tab(page, "Oscillator & operation")
+    set_number(page, "detf-friction-open", 2)
+    page.get_by_text("is above the allowed maximum 1 (SI). Allowed: 0 to 1").wait_for(timeout=10_000)
+    page.wait_for_timeout(300)
+    assert page.locator(".detf-friction-open input").first.input_value() == "0.35"
+    shots(page, "08_out_of_range")
+    set_number(page, "detf-wob", "13.5klbf")
+    page.get_by_text("as 60.051 kN").wait_for(timeout=10_000)
+    assert page.locator(".detf-wob input").first.input_value() == "60.051"
+    page.get_by_text("Field (ft, klbf)").click()
+    expect(page.locator(".detf-distance input").first).to_have_value("659.45", timeout=15_000)
+    shots(page, "08_field_units")
+    assert page.detf_errors == []
+
+
 def test_oversized_survey_is_refused_without_dropping_the_connection(page, server_url, tmp_path):
     """A 6 MB file is refused in the browser (limit 5 MB) with a message; the session keeps working."""
     big = tmp_path / "huge_survey.csv"
@@ -130,6 +170,25 @@ def test_run_shows_results_and_exports_download(page, server_url, shots):
         tab(page, name)
         page.wait_for_timeout(800)
         shots(page, f"06_{name.split()[0].lower()}")
+    # After switching tabs, exports still download (here the static profile's CSV, then the placement's).
+    page.locator("select:visible").filter(has_text="PNG image").first.select_option(label="CSV data")
+    page.wait_for_timeout(500)
+    with page.expect_download(timeout=60_000) as dl:
+        page.locator(".detf-export-profile").click()
+    assert dl.value.suggested_filename.endswith(".csv"), dl.value.suggested_filename
+    tab(page, "Results")
+    with page.expect_download(timeout=60_000) as dl:
+        page.locator(".detf-export-placement").click()
+    assert dl.value.suggested_filename.endswith(".png")
+    # A unit switch and back, and the study case restored: still no console error or failed request.
+    page.get_by_text("Field (ft, klbf)").click()
+    page.get_by_text("klbf with the tool").wait_for(timeout=10_000)
+    page.get_by_text("SI (m, kN)").click()
+    page.get_by_text("kN with the tool").wait_for(timeout=10_000)
+    page.get_by_role("button", name="Back to the study case").click()
+    page.get_by_text("Study case restored").wait_for(timeout=10_000)
+    page.wait_for_timeout(800)
+    shots(page, "06_after_reset")
     assert page.detf_errors == []
 
 
@@ -140,13 +199,14 @@ def test_two_sessions_run_at_once(browser, server_url, shots):
     for freq in (17, 19):
         context = browser.new_context(viewport={"width": 1400, "height": 900})
         p = open_app(context.new_page(), server_url)
-        quick_settings(p, frequency=freq, duration=5)
+        quick_settings(p, frequency=freq, duration=8)  # long enough to overlap once Numba is warm
         pages.append(p)
     a, b = pages
     a.get_by_role("button", name="Run", exact=True).click()
     b.get_by_role("button", name="Run", exact=True).click()
     t0 = time.time()
-    b.get_by_text(": run ").first.wait_for(timeout=30_000)  # b's progress text while a is also busy
+    # b's progress text ("… (step 1/3)…" or ": run 2/5") while a is also busy: b's session answers.
+    b.get_by_text(re.compile(r"\(step \d/3\)")).first.wait_for(timeout=30_000)
     a_running = not a.get_by_text("Done in").is_visible()
     for p in pages:
         p.get_by_text("Done in").wait_for(timeout=RUN_TIMEOUT)
