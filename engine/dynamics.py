@@ -212,6 +212,15 @@ def step_reference(u, v, state, m):
     return u_new, vn, state, wob
 
 
+# Tiles of the batched kernel: TILE_ROWS node rows advanced TILE_STEPS steps at a time (TILE_STEPS ≤
+# TILE_ROWS). 17 runs × (32 + 16) rows × 9 arrays × 8 B ≈ 60 kB: a tile's data stays in the L1/L2 caches for
+# its 16 steps instead of streaming the whole (rows × runs) state from L2/L3 every step — the kernel was
+# bound by that traffic (~100 B per node-step), not by arithmetic. On the study case: 2 m mesh 2.1 → 1.2–1.5
+# ns per node-step, default mesh 1.5 → 1.25 (benchmarks/bench_kernel.py).
+TILE_ROWS = 32
+TILE_STEPS = 16
+
+
 @jit
 def advance_batch(u, v, k, dt_over_m, stick, stick_static, damp, load, top, mass_bit, osc_node, osc_pair_node,
                   osc_amp, osc_omega, bit_fric, bit_fric_static, bit_damp_c, wob_th, inv_c_rop, fixed_bit, dt, n_samples,
@@ -231,97 +240,145 @@ def advance_batch(u, v, k, dt_over_m, stick, stick_static, damp, load, top, mass
     All runs share dt and steps_per_sample. state is (B, 4) (the single kernel's state per run); outputs are
     (B, S), written at columns out_start ... out_start + n_samples − 1. The contact-update option is not
     supported here (its runs take `advance`).
+
+    **Tiling in time (parallelogram tiles).** A step of row i needs rows i − 1, i, i + 1 of the step before
+    (an explicit 3-point stencil; the single kernel's sweep computes each element tension before either end
+    moves). So blocks of TILE_STEPS steps are made tile by tile from the surface down: tile c advances rows
+    [cR − s, (c + 1)R − s) at local step s (R = TILE_ROWS; the last tile always reaches the bit). Row
+    (c + 1)R − s, just below, was advanced to step s by this tile at step s − 1 and not yet further; the
+    tension of the element just above, computed by the tile above at step s, is handed down in `boundary`.
+    Each row sees exactly the values the whole-string sweep would give it, in the same arithmetic order: the
+    result is bit for bit that of the step-by-step sweep (tests/test_runner.py).
     """
     n = u.shape[0] - 1
     nb = u.shape[1]
+    rows_t = TILE_ROWS
+    steps_t = min(TILE_STEPS, TILE_ROWS)
+    total = n_samples * steps_per_sample
     t = state[0, STATE_TIME]  # lockstep: every run has the same time
     on_bottom = np.empty(nb)
     hole_bottom = np.empty(nb)
     for b in range(nb):
         on_bottom[b] = state[b, STATE_ON_BOTTOM]
         hole_bottom[b] = state[b, STATE_HOLE_BOTTOM]
-    t_prev = np.zeros(nb)
-    tens = np.empty(n * nb)  # element tensions of the current step, (element, run) flattened
+    boundary = np.zeros((steps_t, nb))  # tension of the element above each tile's first row, per local step
+    f_osc = np.empty((steps_t, nb))  # pulser force per local step and run
+    vtop_rec = np.zeros((steps_t, nb))  # surface velocity per local step (read when the bit's tile is done)
+    tens = np.empty((2 * rows_t + 2) * nb)  # tensions of one tile-step, from the element above its first row
     saved_osc = np.zeros(nb)
     saved_pair = np.zeros(nb)
     acc_wob = np.zeros(nb)
     acc_vbit = np.zeros(nb)
     acc_vtop = np.zeros(nb)
-    for js in range(n_samples):
-        acc_wob[:] = 0.0
-        acc_vbit[:] = 0.0
-        acc_vtop[:] = 0.0
-        for _ in range(steps_per_sample):
-            # The pulser force rides on the node's load for this step and is restored exactly (as `advance`).
+    uf = u.reshape(-1)
+    vf = v.reshape(-1)
+    kf = k.reshape(-1)
+    lf = load.reshape(-1)
+    mf = dt_over_m.reshape(-1)
+    sf = stick.reshape(-1)
+    ssf = stick_static.reshape(-1)
+    df = damp.reshape(-1)
+    n_tiles = max(1, (n + rows_t - 1) // rows_t)
+    done = 0
+    in_sample = 0
+    js = 0
+    while done < total:
+        tb = min(steps_t, total - done)
+        ts = t  # the step times, accumulated as the single kernel does (t += dt)
+        for s in range(tb):
             for b in range(nb):
-                f_osc = osc_amp[b] * math.sin(osc_omega[b] * t)
-                if osc_node[b] >= 0:
-                    saved_osc[b] = load[osc_node[b], b]
-                    load[osc_node[b], b] = saved_osc[b] + f_osc
-                if osc_pair_node[b] >= 0:
-                    saved_pair[b] = load[osc_pair_node[b], b]
-                    load[osc_pair_node[b], b] = saved_pair[b] - f_osc
-            # Two flat passes over (node, run), contiguous and free of loop-carried dependences, so they
-            # vectorise: element tensions from the old displacements (what the single kernel's sweep uses:
-            # u[i + 1] is not yet updated and t_prev is the tension computed before u[i] moved), then the node
-            # updates in the single kernel's arithmetic order. Row 0 has no element above (t_prev = 0).
-            uf = u.reshape(-1)
-            vf = v.reshape(-1)
-            kf = k.reshape(-1)
-            for j in range(n * nb):
-                tens[j] = kf[j] * (uf[j + nb] - uf[j])
-            lf = load.reshape(-1)
-            mf = dt_over_m.reshape(-1)
-            sf = stick.reshape(-1)
-            ssf = stick_static.reshape(-1)
-            df = damp.reshape(-1)
-            for j in range(n * nb):
-                above = tens[j - nb] if j >= nb else 0.0
-                force = tens[j] - above + lf[j]
-                vi = vf[j]
-                vt = vi + mf[j] * force
-                # Branch-free: a node's stick/slip pattern is unpredictable, and branches here cost
-                # mispredictions and stop vectorisation. μ_s ≥ μ_k, so max() picks the static capacity exactly
-                # when the node is at rest and the kinetic one otherwise.
-                jm = max(sf[j], ssf[j] * (vi == 0.0))
-                # Stick test (see `advance`): friction that can stop the node within the step holds it
-                # (a ≤ 0 gives v = ±0.0, the value of the single kernel's 0.0).
-                a = max(abs(vt) - jm, 0.0)
-                vn = math.copysign(a, vt) * df[j]
-                vf[j] = vn
-                uf[j] = uf[j] + dt * vn
-            for b in range(nb):
-                t_prev[b] = tens[(n - 1) * nb + b]
-            for b in range(nb):
-                f_bit = load[n, b]
-                if osc_node[b] >= 0:
-                    load[osc_node[b], b] = saved_osc[b]
-                if osc_pair_node[b] >= 0:
-                    load[osc_pair_node[b], b] = saved_pair[b]
-                vt = v[n, b] + dt_over_m[n, b] * (f_bit - t_prev[b])
-                jb = bit_fric_static[b] if v[n, b] == 0.0 else bit_fric[b]  # at rest: μ_s (as `advance`)
-                vb, wob, ob = bit_update(vt, mass_bit[b], dt, jb, bit_damp_c[b], wob_th[b],
-                                         inv_c_rop[b], on_bottom[b], fixed_bit[b])
-                ub = u[n, b] + dt * vb
-                if ob < 0.5 and ub >= hole_bottom[b] and not fixed_bit[b]:
-                    # Back on the hole bottom: a plastic impact (see `advance`).
-                    wob += mass_bit[b] * vb / dt
-                    ub = hole_bottom[b]
-                    vb = 0.0
-                    ob = 1.0
-                if ob > 0.5 and ub > hole_bottom[b]:
-                    hole_bottom[b] = ub
-                on_bottom[b] = ob
-                u[n, b] = ub
-                v[n, b] = vb
-                acc_wob[b] += wob
-                acc_vbit[b] += vb
-                acc_vtop[b] += v[top[b], b]
+                f_osc[s, b] = osc_amp[b] * math.sin(osc_omega[b] * ts)
+            ts += dt
+        for c in range(n_tiles):
+            last = c == n_tiles - 1
+            for s in range(tb):
+                lo = max(c * rows_t - s, 0)
+                hi = n if last else (c + 1) * rows_t - s  # rows [lo, hi) of the sweep; the bit (row n) apart
+                # The pulser force rides on its node's load while that row is in this tile-step, restored
+                # exactly after it (as `advance`); the bit's tile holds row n too.
+                for b in range(nb):
+                    on = osc_node[b]
+                    if on >= lo and (on < hi or (last and on == n)):
+                        saved_osc[b] = load[on, b]
+                        load[on, b] = saved_osc[b] + f_osc[s, b]
+                    op = osc_pair_node[b]
+                    if op >= lo and (op < hi or (last and op == n)):
+                        saved_pair[b] = load[op, b]
+                        load[op, b] = saved_pair[b] - f_osc[s, b]
+                for b in range(nb):
+                    tens[b] = boundary[s, b] if lo > 0 else 0.0  # no element above the top row
+                # Two flat passes over (row, run), contiguous and free of loop-carried dependences, so they
+                # vectorise: element tensions from the old displacements, then the node updates in the single
+                # kernel's arithmetic order.
+                base = lo * nb
+                m = (hi - lo) * nb
+                for jj in range(m):
+                    j = base + jj
+                    tens[nb + jj] = kf[j] * (uf[j + nb] - uf[j])
+                for jj in range(m):
+                    j = base + jj
+                    force = tens[nb + jj] - tens[jj] + lf[j]
+                    vi = vf[j]
+                    vt = vi + mf[j] * force
+                    # Branch-free: a node's stick/slip pattern is unpredictable, and branches here cost
+                    # mispredictions and stop vectorisation. μ_s ≥ μ_k, so max() picks the static capacity
+                    # exactly when the node is at rest and the kinetic one otherwise.
+                    jm = max(sf[j], ssf[j] * (vi == 0.0))
+                    # Stick test (see `advance`): friction that can stop the node within the step holds it
+                    # (a ≤ 0 gives v = ±0.0, the value of the single kernel's 0.0).
+                    a = max(abs(vt) - jm, 0.0)
+                    vn = math.copysign(a, vt) * df[j]
+                    vf[j] = vn
+                    uf[j] = uf[j] + dt * vn
+                for b in range(nb):
+                    boundary[s, b] = tens[m + b]  # the last row's tension: "above" for the next tile
+                    tp = top[b]
+                    if lo <= tp < hi:
+                        vtop_rec[s, b] = vf[tp * nb + b]
+                if last:
+                    for b in range(nb):
+                        f_bit = load[n, b]
+                        vt = v[n, b] + dt_over_m[n, b] * (f_bit - tens[m + b])
+                        jb = bit_fric_static[b] if v[n, b] == 0.0 else bit_fric[b]  # at rest: μ_s (as `advance`)
+                        vb, wob, ob = bit_update(vt, mass_bit[b], dt, jb, bit_damp_c[b], wob_th[b],
+                                                 inv_c_rop[b], on_bottom[b], fixed_bit[b])
+                        ub = u[n, b] + dt * vb
+                        if ob < 0.5 and ub >= hole_bottom[b] and not fixed_bit[b]:
+                            # Back on the hole bottom: a plastic impact (see `advance`).
+                            wob += mass_bit[b] * vb / dt
+                            ub = hole_bottom[b]
+                            vb = 0.0
+                            ob = 1.0
+                        if ob > 0.5 and ub > hole_bottom[b]:
+                            hole_bottom[b] = ub
+                        on_bottom[b] = ob
+                        u[n, b] = ub
+                        v[n, b] = vb
+                        acc_wob[b] += wob
+                        acc_vbit[b] += vb
+                        acc_vtop[b] += vtop_rec[s, b]  # (top[b] < N: a run has two nodes at least)
+                for b in range(nb):
+                    on = osc_node[b]
+                    if on >= lo and (on < hi or (last and on == n)):
+                        load[on, b] = saved_osc[b]
+                    op = osc_pair_node[b]
+                    if op >= lo and (op < hi or (last and op == n)):
+                        load[op, b] = saved_pair[b]
+                if last:
+                    in_sample += 1
+                    if in_sample == steps_per_sample:
+                        for b in range(nb):
+                            out_wob[b, out_start + js] = acc_wob[b] / steps_per_sample
+                            out_vbit[b, out_start + js] = acc_vbit[b] / steps_per_sample
+                            out_vtop[b, out_start + js] = acc_vtop[b] / steps_per_sample
+                            acc_wob[b] = 0.0
+                            acc_vbit[b] = 0.0
+                            acc_vtop[b] = 0.0
+                        in_sample = 0
+                        js += 1
+        for s in range(tb):
             t += dt
-        for b in range(nb):
-            out_wob[b, out_start + js] = acc_wob[b] / steps_per_sample
-            out_vbit[b, out_start + js] = acc_vbit[b] / steps_per_sample
-            out_vtop[b, out_start + js] = acc_vtop[b] / steps_per_sample
+        done += tb
     for b in range(nb):
         state[b, STATE_TIME] = t
         state[b, STATE_ON_BOTTOM] = on_bottom[b]

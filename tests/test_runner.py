@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from engine import dynamics, runner, study
+from engine.case import parse_case
 
 from conftest import short
 
@@ -55,6 +56,35 @@ def test_batched_kernel_matches_single_kernel(models):
             scale = max(np.max(np.abs(ref)), 1e-30)
             assert np.max(np.abs(mine - ref)) <= 1e-12 * scale
         assert np.all(g.u[:p, b] == 0.0) and np.all(g.v[:p, b] == 0.0)  # padding stays inert
+
+
+@pytest.mark.parametrize("document_nodes", ["study_8m", "tiny"])
+def test_batched_kernel_tiles_match_the_single_kernel_at_their_edges(study_case, document_nodes):
+    """The batched kernel advances tiles of TILE_ROWS rows × TILE_STEPS steps (parallelogram tiles): a pulser,
+    a pump-open pair and the bit sitting on or next to a tile's edge, a step count that is not a multiple of
+    TILE_STEPS, and a string shorter than one tile all give the single kernel's results to 1e-12."""
+    from dataclasses import replace
+    r = dynamics.TILE_ROWS
+    if document_nodes == "tiny":
+        case = parse_case(runner.WARM_UP_DOCUMENT).with_value("numerics.element_length", 15.0)  # < one tile
+    else:
+        case = study_case.with_value("numerics.element_length", 8.0)
+    base, sps = runner._plan(case, True)
+    n = base.n_nodes - 1
+    assert (n < r) == (document_nodes == "tiny")
+    rows = sorted({x for x in (0, 1, r - 2, r - 1, r, r + 1, 2 * r - 7, 3 * r, n - 1, n) if 0 <= x <= n})
+    models = [replace(base, osc_node=x, osc_pair_node=(x + 1 if x < n else x - 1) if i % 2 else -1,
+                      osc_amp=2e4 + 100 * i)
+              for i, x in enumerate(rows)]
+    steps = 3 * dynamics.TILE_STEPS + 5
+    jobs = [runner._Job(i, None, m, True, None, steps, True) for i, m in enumerate(models)]
+    g = runner._Group(jobs, base.dt, 1)
+    g.advance(0, steps)
+    for b, m in enumerate(models):
+        u, v, (wob, vbit, vtop) = _single(m, steps, 1)
+        for mine, ref in ((g.out[0][b], wob), (g.out[1][b], vbit), (g.out[2][b], vtop), (g.u[:, b], u),
+                          (g.v[:, b], v)):
+            assert np.max(np.abs(mine - ref)) <= 1e-12 * max(np.max(np.abs(ref)), 1e-30), (b, m.osc_node)
 
 
 def test_dropping_a_run_does_not_change_the_others(models):
