@@ -309,27 +309,40 @@ def advance_batch(u, v, k, dt_over_m, stick, stick_static, damp, load, top, mass
                     tens[b] = boundary[s, b] if lo > 0 else 0.0  # no element above the top row
                 # Two flat passes over (row, run), contiguous and free of loop-carried dependences, so they
                 # vectorise: element tensions from the old displacements, then the node updates in the single
-                # kernel's arithmetic order.
+                # kernel's arithmetic order. Every array is indexed by the bare loop index through views: an
+                # offset index (tens[nb + jj]) may be negative to Numba, whose wraparound test then turns each
+                # load into a gather (2-3x slower).
                 base = lo * nb
                 m = (hi - lo) * nb
+                u_t = uf[base:base + m]
+                u_below = uf[base + nb:base + nb + m]
+                k_t = kf[base:base + m]
+                t_own = tens[nb:nb + m]  # tension of the element below each node
+                t_above = tens[:m]  # ... and of the element above it
                 for jj in range(m):
-                    j = base + jj
-                    tens[nb + jj] = kf[j] * (uf[j + nb] - uf[j])
+                    t_own[jj] = k_t[jj] * (u_below[jj] - u_t[jj])
+                v_t = vf[base:base + m]
+                l_t = lf[base:base + m]
+                m_t = mf[base:base + m]
+                s_t = sf[base:base + m]
+                ss_t = ssf[base:base + m]
+                d_t = df[base:base + m]
                 for jj in range(m):
-                    j = base + jj
-                    force = tens[nb + jj] - tens[jj] + lf[j]
-                    vi = vf[j]
-                    vt = vi + mf[j] * force
-                    # Branch-free: a node's stick/slip pattern is unpredictable, and branches here cost
-                    # mispredictions and stop vectorisation. μ_s ≥ μ_k, so max() picks the static capacity
-                    # exactly when the node is at rest and the kinetic one otherwise.
-                    jm = max(sf[j], ssf[j] * (vi == 0.0))
+                    force = t_own[jj] - t_above[jj] + l_t[jj]
+                    vi = v_t[jj]
+                    vt = vi + m_t[jj] * force
+                    # A node at rest (exactly 0.0) is held by μ_s, a moving one by μ_k; both loads first, so
+                    # the choice is a select (a blend when vectorised), not a branch on an unpredictable
+                    # stick/slip pattern.
+                    kinetic = s_t[jj]
+                    static = ss_t[jj]
+                    jm = static if vi == 0.0 else kinetic
                     # Stick test (see `advance`): friction that can stop the node within the step holds it
                     # (a ≤ 0 gives v = ±0.0, the value of the single kernel's 0.0).
                     a = max(abs(vt) - jm, 0.0)
-                    vn = math.copysign(a, vt) * df[j]
-                    vf[j] = vn
-                    uf[j] = uf[j] + dt * vn
+                    vn = math.copysign(a, vt) * d_t[jj]
+                    v_t[jj] = vn
+                    u_t[jj] = u_t[jj] + dt * vn
                 for b in range(nb):
                     boundary[s, b] = tens[m + b]  # the last row's tension: "above" for the next tile
                     tp = top[b]
