@@ -5,6 +5,10 @@
 
 Compilation is excluded (a warm-up call first). Times are the thread's CPU time (time.thread_time), so other
 processes on a shared machine disturb them less than wall time would. Targets: single ≤ 1 ns, batched ≤ 0.3 ns.
+
+For scale it also prints what this machine takes for the simplest vectorised loop, a triad a = b + s·c
+(2 loads, 1 store, 1 FMA per element, in L1). A batched node-step is ≈ 12 loads, 3 stores and ≈ 15 flops
+(tensions pass + update pass, `dynamics.advance_batch`), i.e. ≈ 5 triads of memory operations.
 """
 import argparse
 import time
@@ -15,10 +19,31 @@ import numpy as np
 
 from engine import dynamics, runner
 from engine.case import load_case
+from engine.jit import jit
 
 from _machine import describe
 
 CASE = Path(__file__).resolve().parent.parent / "data" / "cases" / "study.json"
+
+
+@jit
+def _triad(a, b, c, reps):
+    for _ in range(reps):
+        for j in range(a.size):
+            a[j] = b[j] + 1.0001 * c[j]
+
+
+def triad_ns(n: int = 1024, elements: float = 2e8) -> float:
+    """ns per element of a triad on n doubles (L1-resident), one core, best of 3 (CPU time)."""
+    a, b, c = np.zeros(n), np.ones(n), np.ones(n)
+    _triad(a, b, c, 1)
+    reps = int(elements / n)
+    best = np.inf
+    for _ in range(3):
+        t0 = time.thread_time()
+        _triad(a, b, c, reps)
+        best = min(best, time.thread_time() - t0)
+    return best / (reps * n) * 1e9
 
 
 def main():
@@ -64,6 +89,7 @@ def main():
         g.advance(0, n_samples)
         batched = min(batched, time.thread_time() - t0)
     real = sum(x.n_nodes for x in models) * n_samples * sps
+    print(f"for scale: a triad (2 loads + 1 store per element, L1) takes {triad_ns():.3f} ns per element here")
     print(f"batched kernel, B = {len(models)} runs ({g.u.shape[0]} rows after padding): "
           f"{batched / real * 1e9:.3f} ns per node-step, one core ({single / node_steps / (batched / real):.1f}x)")
 

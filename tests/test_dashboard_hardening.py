@@ -21,10 +21,12 @@ QUICK = {"numerics.transient": 1.0, "numerics.duration": 3.0}
 # ------------------------------------------------------------------------------------------ run queue
 def test_queue_runs_at_most_slots_at_once_first_come_first_served():
     """Six runs on a two-slot queue: never more than two at once, started in the order they asked, and each
-    waiting run told its place (1 = next)."""
+    waiting run told its place (1 = next). Each run asks only once the one before it holds a slot or has been
+    told its place (no sleeps to race on a loaded machine)."""
     q = runs.RunQueue(slots=2)
     active, peak, order, places = [0], [0], [], {}
     lock = threading.Lock()
+    go = threading.Event()  # the first two hold their slots until every run has asked
 
     def user(i):
         held = q.acquire(threading.Event(), on_place=lambda n, i=i: places.setdefault(i, []).append(n))
@@ -32,7 +34,8 @@ def test_queue_runs_at_most_slots_at_once_first_come_first_served():
             active[0] += held
             peak[0] = max(peak[0], active[0])
             order.append(i)
-        time.sleep(0.15)
+        go.wait(10)
+        time.sleep(0.04 * (i + 1))  # staggered releases: the queue moves one place at a time
         with lock:
             active[0] -= held
         q.release(held)
@@ -41,12 +44,16 @@ def test_queue_runs_at_most_slots_at_once_first_come_first_served():
     for i in range(6):
         threads.append(threading.Thread(target=user, args=(i,)))
         threads[-1].start()
-        time.sleep(0.02)  # they ask in order 0..5
+        deadline = time.monotonic() + 10
+        while not (i in order or places.get(i)) and time.monotonic() < deadline:
+            time.sleep(0.005)
+    assert places[5][0] == 4  # fifth in line (2, 3, 4 ahead of it... and then it)
+    go.set()
     for t in threads:
         t.join(10)
     assert peak[0] <= 2 and q.busy == 0 and q.waiting == 0
     assert order == list(range(6))
-    assert places[5][0] == 4 and places[5][-1] == 1  # fifth in line at first, then next
+    assert places[5][-1] == 1  # then next
 
 
 def test_a_lone_run_takes_a_free_second_slot_but_not_one_someone_waits_for():
