@@ -2,8 +2,9 @@
 
     python benchmarks/bench_targets.py [--workers N]
 
-1. One dashboard Run of the study case: DETF at the placement + placement sweep 75–450 m every 25 m +
-   frequency sweep 10–25 Hz (6 values), default numerics, all cores, baselines shared as the dashboard does.
+1. One dashboard Run of the study case: DETF at the placement (with the friction diagnostics, as the dashboard
+   makes it) + placement sweep 75–450 m every 25 m + frequency sweep 10–25 Hz (6 values), default numerics,
+   all cores, baselines shared as the dashboard does.
    Target ≤ 2 s on 2 cores. (Accuracy against the converged answer: tests/test_accuracy.py, slow.)
 2. CLI placement sweep 75–450/25 (26 kN, 18 Hz), default numerics vs element 2 m / 60 s fixed (the old
    default), both with the new runner. Target ratio ≤ 0.1.
@@ -58,7 +59,7 @@ def main():
 
     def dashboard_run():
         baselines = {}
-        d = study.detf(case)
+        d = study.detf(case, diagnostics=True)  # the dashboard's DETF records the friction diagnostics
         baselines[study.baseline_key(case)] = d.baseline
         p = study.sweep(case, "oscillator.distance_from_bit", PLACEMENTS, baselines=baselines, workers=workers)
         f = study.sweep(case, "oscillator.frequency", list(np.linspace(10.0, 25.0, 6)), baselines=baselines,

@@ -52,13 +52,16 @@ class RunRequest:
     """One run to make: a case's normalised document (`Case.document`), with or without the tool, a caller's
     tag (returned untouched in `Run.tag`), and `companion`: also make a run on a twice coarser mesh.
     `hookload` (N): hold this hookload instead of the static one for the target WOB (the 'hookload' DETF
-    basis, `study.tool_hookload`)."""
+    basis, `study.tool_hookload`). `diagnostics`: also record each node's mean wall friction and sliding
+    fraction over the averaged window (`Run.friction`, for `study.friction_release`); such a run takes the
+    single-run kernel, which has the accumulators, and its transient cut is rounded up to a check point."""
 
     document: dict
     with_tool: bool
     tag: object = None
     companion: bool = False
     hookload: float | None = None
+    diagnostics: bool = False
 
 
 def detect_transient(wob: np.ndarray, sample_interval: float, floor: float = 0.0) -> int | None:
@@ -130,6 +133,16 @@ class _Job:
     cut: int = 0
     converged: bool = True
     companion: "_Job | None" = None
+    diagnostics: bool = False
+    # Diagnostics: (friction sums, sliding counts, u, v, time) at each sample count the kernel stopped at, so
+    # the averaged window can start at a check point found only afterwards (differences of running sums).
+    marks: dict = None
+
+    def align(self, cut: int) -> int:
+        """The first sample count ≥ cut where a diagnostics job has a mark (else cut itself)."""
+        if not self.marks:
+            return cut
+        return min((c for c in self.marks if c >= cut), default=cut)
 
 
 def _plan(case, with_tool, coarsen=1.0, hookload=None):
@@ -151,6 +164,8 @@ def _check(job: _Job, count: int) -> None:
     if count * si + 1e-9 < n.min_duration and not job.done:
         return
     cut = detect_transient(job.wob[:count], si, n.transient or 0.0)
+    if cut is not None:
+        cut = job.align(cut)
     if cut is not None and count - cut >= 2 * n.blocks:
         _, err = correlated_error(job.wob[cut:count], n.blocks)
         if err <= n.tolerance / math.sqrt(2.0):
@@ -158,7 +173,7 @@ def _check(job: _Job, count: int) -> None:
             return
     if job.done:  # max_duration reached without meeting the tolerance
         job.converged = False
-        job.cut = cut if cut is not None else count // 2
+        job.cut = job.align(cut if cut is not None else count // 2)
 
 
 class _Group:
@@ -248,13 +263,19 @@ _NO_DIAGNOSTICS = np.zeros(0)  # the single kernel's friction accumulators, unus
 
 
 class _Single:
-    """One run in the single-run kernel (the contact-update option, which the batched kernel leaves out)."""
+    """One run in the single-run kernel (the contact-update option and diagnostics, which the batched kernel
+    leaves out)."""
 
     def __init__(self, job, dt, sps):
         self.jobs, self.dt, self.sps = [job], dt, sps
         m = job.model
         self.u, self.v = m.u0.copy(), np.zeros_like(m.u0)
         self.state = np.array([0.0, 1.0, m.u0[-1], 0.0])
+        self.acc_fric = np.zeros(m.n_nodes if job.diagnostics else 0)
+        self.acc_slide = np.zeros_like(self.acc_fric)
+        if job.diagnostics:
+            job.marks = {}
+            self._mark(0)
         self.args = (m.k, m.dt_over_m, m.stick, m.stick_static, m.damp, m.load, m.mass, m.osc_node,
                      m.osc_pair_node, m.osc_amp, m.osc_omega, m.bit_fric, m.bit_fric_static, m.bit_damp_c, m.wob_th,
                      m.inv_c_rop, m.fixed_bit, m.contact_a, m.contact_b, m.contact_c, m.fric_coef, m.update_contact,
@@ -264,7 +285,13 @@ class _Single:
     def advance(self, start: int, count: int) -> None:
         j = self.jobs[0]
         dynamics.advance(self.u, self.v, *self.args, count, self.sps, self.state, j.wob, j.vbit, j.vtop, start,
-                         False, _NO_DIAGNOSTICS, _NO_DIAGNOSTICS)
+                         j.diagnostics, self.acc_fric, self.acc_slide)
+        if j.diagnostics:
+            self._mark(start + count)
+
+    def _mark(self, count: int) -> None:
+        self.jobs[0].marks[count] = (self.acc_fric.copy(), self.acc_slide.copy(), self.u.copy(), self.v.copy(),
+                                     float(self.state[dynamics.STATE_TIME]))
 
     def finite(self) -> np.ndarray:
         return np.array([np.all(np.isfinite(self.u))])
@@ -293,7 +320,7 @@ def run_batch(requests, progress=None, cancel=None, on_run=None) -> list:
         n = case.numerics
         n_max = int(round((n.duration if n.fixed else n.max_duration) / n.sample_interval))
         model, sps = _plan(case, r.with_tool, hookload=r.hookload)
-        job = _Job(i, case, model, r.with_tool, None, n_max, n.fixed)
+        job = _Job(i, case, model, r.with_tool, None, n_max, n.fixed, diagnostics=r.diagnostics)
         if n.fixed:
             job.cut = int(np.sum((np.arange(n_max) + 1) * n.sample_interval <= (n.transient if n.transient is not None
                                                                                else study.FIXED_TRANSIENT)))
@@ -306,7 +333,7 @@ def run_batch(requests, progress=None, cancel=None, on_run=None) -> list:
     groups = []
     by_key = {}
     for job, sps in jobs:
-        if job.model.update_contact:
+        if job.model.update_contact or job.diagnostics:
             groups.append(_Single(job, job.model.dt, sps))
         else:
             by_key.setdefault((job.case.numerics.sample_interval, sps, job.model.dt), []).append(job)
@@ -360,6 +387,15 @@ def _finish(job: _Job, count: int, wall: float):
     m = job.model
     si = n.sample_interval
     wob, vbit, vtop = job.wob[:count], job.vbit[:count], job.vtop[:count]
+    friction = None
+    if job.diagnostics:
+        # The window from the check point at (or after) the cut to the end: differences of the running sums.
+        job.cut = job.align(job.cut)
+        f0, s0, u0, v0, t0 = job.marks[job.cut]
+        f1, s1, u1, v1, _ = job.marks[count]
+        steps = (count - job.cut) * int(round(si / m.dt))
+        friction = study._friction_record(m, f1 - f0, s1 - s0, u1 - u0, v1 - v0, t0, steps,
+                                          study.tool_md(job.case) if job.with_tool else None)
     # Fixed runs report the plain block-averaging error (as before); accuracy-controlled ones the corrected
     # error their stopping rule used.
     mean, err = (block_mean if job.fixed else correlated_error)(wob[job.cut:], n.blocks)
@@ -374,7 +410,7 @@ def _finish(job: _Job, count: int, wall: float):
                      top_velocity=vtop.copy(), mean_wob=mean, mean_wob_err=err, rop=float(np.mean(vbit[job.cut:])),
                      hookload=m.hookload, with_tool=job.with_tool, n_nodes=m.n_nodes, dt=m.dt, wall_time=wall,
                      notes=notes, duration=count * si, transient=job.cut * si, converged=job.converged,
-                     mean_wob_coarse=coarse, element_length=m.element_length, static_wob=m.wob)
+                     mean_wob_coarse=coarse, element_length=m.element_length, static_wob=m.wob, friction=friction)
 
 
 _WARM = {"done": False}

@@ -368,32 +368,34 @@ def simulate(case: Case, with_tool: bool = True, progress=None, cancel=None, sna
     is called every CHUNK_SECONDS of simulated time; setting `cancel` stops the run (raises Cancelled). The
     hookload is held at the static slack-off value for the target WOB, or at `hookload` (N) if given.
     `companion`: also run a twice coarser mesh beside it (Run.mean_wob_coarse, for the numerical-error
-    estimate). Node-field snapshots and `diagnostics` (the per-node friction means, `Run.friction`) take the
-    single-run kernel (`run_model`) with a fixed length: numerics.duration, else max_duration (or long
-    enough for the last snapshot and min_duration).
+    estimate). Node-field snapshots take the single-run kernel (`run_model`) with a fixed length:
+    numerics.duration, or long enough for the last snapshot and min_duration. `diagnostics` (the per-node
+    friction means, `Run.friction`) also take the single-run kernel (it has the accumulators): with a fixed
+    duration in `run_model`, else accuracy-controlled in the runner like any run.
     """
     if with_tool:
         case.require_oscillator("a run with the tool")
     n = case.numerics
-    if snapshot_times or diagnostics:
+    if snapshot_times or (diagnostics and n.fixed):
         model = build_model(case, with_tool, hookload=hookload)
         if n.fixed:
             duration = n.duration
-        elif snapshot_times:
-            duration = max(n.min_duration, max(snapshot_times) + n.sample_interval)
         else:
-            duration = n.max_duration
-        transient = n.transient if n.transient is not None else (FIXED_TRANSIENT if n.fixed or diagnostics
-                                                                 else duration / 2)
-        tool_md = None
-        if with_tool:
-            o = case.oscillator
-            tool_md = (case.bit_depth - o.distance_from_bit - o.length, case.bit_depth - o.distance_from_bit)
+            duration = max(n.min_duration, max(snapshot_times) + n.sample_interval)
+        transient = n.transient if n.transient is not None else (FIXED_TRANSIENT if n.fixed else duration / 2)
         return run_model(model, duration, transient, n.sample_interval, n.blocks, progress, cancel, snapshot_times,
-                         with_tool=with_tool, notes=case.notes, diagnostics=diagnostics, tool_md=tool_md)
-    request = runner.RunRequest(case.document, with_tool, companion=companion, hookload=hookload)
+                         with_tool=with_tool, notes=case.notes, diagnostics=diagnostics,
+                         tool_md=tool_md(case) if with_tool else None)
+    request = runner.RunRequest(case.document, with_tool, companion=companion, hookload=hookload,
+                                diagnostics=diagnostics)
     (run,) = runner.run_batch([request], progress=_fraction(progress, expected_duration(case)), cancel=cancel)
     return replace(run, notes=tuple(dict.fromkeys(case.notes + run.notes)))
+
+
+def tool_md(case: Case) -> tuple[float, float]:
+    """MD of the tool's top and bottom (m)."""
+    o = case.oscillator
+    return (case.bit_depth - o.distance_from_bit - o.length, case.bit_depth - o.distance_from_bit)
 
 
 def tool_hookload(case: Case, baseline: Run | None = None) -> float | None:
@@ -417,12 +419,12 @@ def baseline_key(case: Case) -> str:
 def detf(case: Case, baseline: Run | None = None, progress=None, cancel=None, diagnostics: bool = False) -> Detf:
     """DETF of the case: a tool run and (unless given) its baseline run, on the case's `study.detf_basis`.
 
-    diagnostics: record friction means in both runs (for `friction_release`; single-run kernel, fixed length,
-    see `simulate`); a given baseline must have them.
+    diagnostics: record friction means in both runs (for `friction_release`; single-run kernel, see
+    `simulate`); a given baseline must have them.
     """
     case.require_oscillator("DETF")
     runs = 1 if baseline is not None else 2  # progress spans the runs actually made
-    if diagnostics:
+    if diagnostics and case.numerics.fixed:
         def part(i):
             return None if progress is None else (lambda f: progress((i + f) / runs))
 
@@ -432,9 +434,10 @@ def detf(case: Case, baseline: Run | None = None, progress=None, cancel=None, di
                         hookload=tool_hookload(case, baseline), diagnostics=True)
         return Detf(tool=tool, baseline=baseline)
     # Tool run and baseline step together in one batch, each with its coarser companion (numerical error).
-    requests = [runner.RunRequest(case.document, True, companion=True, hookload=tool_hookload(case, baseline))]
+    requests = [runner.RunRequest(case.document, True, companion=True, hookload=tool_hookload(case, baseline),
+                                  diagnostics=diagnostics)]
     if baseline is None:
-        requests.append(runner.RunRequest(case.document, False, companion=True))
+        requests.append(runner.RunRequest(case.document, False, companion=True, diagnostics=diagnostics))
     out = runner.run_batch(requests, progress=_fraction(progress, runs * expected_duration(case)), cancel=cancel)
     notes = tuple(case.notes)
     tool = replace(out[0], notes=tuple(dict.fromkeys(notes + out[0].notes)))

@@ -213,6 +213,22 @@ def test_friction_release_integral_equals_the_detf(both_bases):
     assert abs(g.budget["released_total_N"] - g.budget["hookload_change_N"] - on_wob.value) <= 2 * on_wob.error + 50.0
 
 
+def test_diagnostics_runs_are_accuracy_controlled_and_still_close(study_case):
+    """Without numerics.duration the friction diagnostics come from accuracy-controlled runs too (they were
+    fixed at max_duration, 120 s each, 4x the work of the DETF the dashboard shows): the runs stop where the
+    plain DETF's do, the force balance of each still closes exactly over the averaged window (which starts at a
+    check point), the friction budget closes on the DETF, and the DETF keeps its numerical-error estimate."""
+    case = study_case.with_value("numerics.element_length", 8.0)
+    plain = study.detf(case)
+    d = study.detf(case, diagnostics=True)
+    for r, p in ((d.tool, plain.tool), (d.baseline, plain.baseline)):
+        assert r.duration == p.duration < case.numerics.max_duration
+        assert r.friction.balance() == pytest.approx(r.mean_wob, rel=1e-6)
+        assert abs(r.mean_wob - p.mean_wob) <= 2 * p.mean_wob_err  # the window starts at most a check later
+    assert study.friction_release(d).budget["balance_N"] == pytest.approx(d.value, rel=1e-6)
+    assert np.isfinite(d.numerical_error)
+
+
 def test_placement_in_the_drillers_words(study_case):
     """At 201 m the tool's lower end sits on the connection above joint 22 (3 HWDP + 19 DP of 9.14 m = 201.08 m),
     in the lateral (90°), MD 4134 − 201 = 3933 m."""
