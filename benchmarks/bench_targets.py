@@ -54,16 +54,19 @@ def main():
     a = ap.parse_args()
     workers = a.workers or os.cpu_count()
     case = load_case(CASE)
-    study.detf(case.with_values({"numerics.duration": 0.2, "numerics.transient": 0.1}))  # warm-up
+    tiny = case.with_values({"numerics.duration": 0.2, "numerics.transient": 0.1})
+    study.detf(tiny)  # warm-up: the batched kernel,
+    sweep_today(tiny, "oscillator.distance_from_bit", [200.0])  # ... and the single-run kernel of the old path
     print(f"machine: {describe()}; {workers} worker(s)")
 
     def dashboard_run():
         baselines = {}
         d = study.detf(case, diagnostics=True)  # the dashboard's DETF records the friction diagnostics
         baselines[study.baseline_key(case)] = d.baseline
-        p = study.sweep(case, "oscillator.distance_from_bit", PLACEMENTS, baselines=baselines, workers=workers)
-        f = study.sweep(case, "oscillator.frequency", list(np.linspace(10.0, 25.0, 6)), baselines=baselines,
-                        workers=workers)
+        # Both sweeps through one pool of workers, as the dashboard runs them (study.sweeps).
+        p, f = study.sweeps(case, [("oscillator.distance_from_bit", PLACEMENTS, None),
+                                   ("oscillator.frequency", list(np.linspace(10.0, 25.0, 6)), None)],
+                            baselines=baselines, workers=workers)
         return d, p, f
     wall, (d, p, f) = best(dashboard_run, a.repeat)
     sim = d.simulated_time + p.simulated_time + f.simulated_time

@@ -627,8 +627,42 @@ def sweep(case: Case, key: str, values, series: tuple[str, list] | None = None, 
     on_result(row) receives each finished table row (a dict, as in `Sweep.table`) as soon as its tool run
     and its baseline are done. error_estimate: tool runs get coarse companions too (detf_num_err_N).
     """
+    (result,) = sweeps(case, [(key, values, series)], executor, progress, cancel, baselines,
+                       None if on_result is None else (lambda _, row: on_result(row)), workers, error_estimate)
+    return result
+
+
+def sweeps(case: Case, specs, executor=None, progress=None, cancel=None, baselines: dict | None = None,
+           on_result=None, workers: int | None = None, error_estimate: bool = False) -> list:
+    """Several sweeps of `case` in ONE `detf_runs` call (one pool of workers for all their runs, so a short
+    sweep does not leave cores idle while a long one finishes): `specs` is a list of (key, values, series),
+    as the arguments of `sweep`; returns one `Sweep` per spec. on_result(spec index, row) as rows finish."""
+    specs = [(key, list(values), series) for key, values, series in specs]
+    parts = [_sweep_cases(case, key, values, series) for key, values, series in specs]
+    cached = set() if baselines is None else set(baselines)
+    offsets = np.cumsum([0] + [len(cases) for cases, _ in parts])
+    flat = [c for cases, _ in parts for _, _, c in cases]
+
+    def row_ready(i, d):
+        if on_result is not None:
+            s = int(np.searchsorted(offsets, i, side="right") - 1)
+            key, _, series = specs[s]
+            on_result(s, _row(key, series, flat[i], d))
+
+    done = detf_runs(flat, executor, progress, cancel, baselines, row_ready, workers, error_estimate)
+    out = []
+    for s, ((key, values, series), (cases, h)) in enumerate(zip(specs, parts)):
+        mine = list(done[offsets[s]:offsets[s + 1]])
+        fresh = {baseline_key(c): d.baseline.duration for (_, _, c), d in zip(cases, mine)
+                 if baseline_key(c) not in cached}
+        out.append(_sweep_result(case, key, values, series, cases, mine, h, runs=len(mine) + len(fresh),
+                                 simulated_time=sum(d.tool.duration for d in mine) + sum(fresh.values())))
+    return out
+
+
+def _sweep_cases(case: Case, key: str, values: list, series) -> tuple[list, float]:
+    """The (series value, value, case) of each point of a sweep, on one mesh, and that element length (m)."""
     case.require_oscillator("a DETF sweep")
-    values = list(values)
     series_values = [None] if series is None else list(series[1])
     limits.check_study(len(values) * len(series_values),
                        int(round(case.numerics.longest / case.numerics.sample_interval)))
@@ -646,13 +680,12 @@ def sweep(case: Case, key: str, values, series: tuple[str, list] | None = None, 
     if key == "oscillator.distance_from_bit" and max(_value_si(c, key) for _, _, c in cases) < MIN_DISTANCE_FROM_BIT:
         # The recommendation needs one; say so before the runs, not after.
         raise InputError(f"placement sweep: no value is at least {MIN_DISTANCE_FROM_BIT:g} m from the bit")
+    return cases, h
 
-    def row_ready(i, d):
-        if on_result is not None:
-            on_result(_row(key, series, cases[i][2], d))
 
-    done = detf_runs([c for _, _, c in cases], executor, progress, cancel, baselines, row_ready, workers,
-                     error_estimate)
+def _sweep_result(case: Case, key: str, values: list, series, cases: list, done: list, h: float, runs: int,
+                  simulated_time: float) -> Sweep:
+    """The `Sweep` of a sweep's points (`_sweep_cases`) and their DETFs."""
     table = pd.DataFrame([_row(key, series, c, d) for (_, _, c), d in zip(cases, done)])
     overlay = recommendation = None
     notes = tuple(dict.fromkeys(tuple(case.notes) + tuple(n for d in done for n in d.tool.notes)))
@@ -662,8 +695,8 @@ def sweep(case: Case, key: str, values, series: tuple[str, list] | None = None, 
         recommendation = recommend_placement(first["value"].to_numpy(), first["detf_N"].to_numpy(),
                                              first["detf_err_N"].to_numpy(), overlay["wavelength_m"])
     return Sweep(key=key, values=tuple(values), series_key=None if series is None else series[0], table=table,
-                 overlay=overlay, recommendation=recommendation, notes=notes, runs=done.runs,
-                 simulated_time=done.simulated_time, element_length=h)
+                 overlay=overlay, recommendation=recommendation, notes=notes, runs=runs,
+                 simulated_time=simulated_time, element_length=h)
 
 
 def _row(key, series, c: Case, d: Detf) -> dict:

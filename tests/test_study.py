@@ -111,3 +111,20 @@ def test_engine_does_not_import_the_dashboard_stack():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "[]"
+
+
+def test_sweeps_in_one_pool_give_each_sweep_its_own_answer(study_case):
+    """`study.sweeps` runs several sweeps through one pool of workers (the dashboard's placement and frequency
+    sweeps): each Sweep is exactly the one `study.sweep` gives alone (a run's result does not depend on its
+    batch), the placement one with its recommendation, and rows stream with the index of their sweep."""
+    case = short(study_case, duration=3.0, transient=1.0).with_value("numerics.element_length", 8.0)
+    specs = [("oscillator.distance_from_bit", [100.0, 200.0, 300.0], None), ("oscillator.frequency", [12.0, 18.0], None)]
+    rows = []
+    together = study.sweeps(case, specs, workers=2, on_result=lambda s, row: rows.append((s, row["value"])))
+    for (key, values, _), got in zip(specs, together):
+        alone = study.sweep(case, key, values, workers=1)
+        assert got.key == key and list(got.table["value"]) == values
+        assert np.array_equal(got.table["detf_N"].to_numpy(), alone.table["detf_N"].to_numpy())
+        assert got.runs == alone.runs and got.simulated_time == pytest.approx(alone.simulated_time)
+    assert together[0].recommendation is not None and together[1].recommendation is None
+    assert sorted(rows) == sorted([(0, v) for v in specs[0][1]] + [(1, v) for v in specs[1][1]])
