@@ -14,7 +14,8 @@ which node counts differ (≈ 0.3 % on the study case). The time step is quantis
 per sample (dt = sample_interval / steps), so runs of one case almost always share it; runs that do not go
 into a separate group. Groups advance chunk by chunk, so every run has the same number of samples at every
 check. Runs that are done drop out (the arrays are compacted) and the rest carry on. Runs with the
-contact-update option take the single-run kernel (`dynamics.advance`), one by one.
+contact-update option, and runs recording friction diagnostics, take the single-run kernel (`dynamics.advance`,
+which has both), one by one.
 
 **Run length.** With `numerics.duration` given a run has that fixed length and averages after
 `numerics.transient` (10 s by default), as before. Otherwise it is accuracy-controlled: every CHECK_SECONDS
@@ -257,9 +258,6 @@ class _Group:
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[keep]))
         self.state = np.ascontiguousarray(self.state[keep])
         self.out = [np.ascontiguousarray(o[keep]) for o in self.out]
-
-
-_NO_DIAGNOSTICS = np.zeros(0)  # the single kernel's friction accumulators, unused here
 
 
 class _Single:
