@@ -102,6 +102,30 @@ def parse_quantity(text: str, dim: str, system: str, key: str):
     return shown, f"read {raw!r} as {fmt_number(shown)} {U.label(dim, system)}".rstrip()
 
 
+class TypedBox(pn.widgets.TextInput):
+    """A text box whose value reaches the server once per edit (Enter or leaving the box), at once.
+
+    Panel's TextInput also subscribes the browser's 'enter-pressed' event and answers it by setting `value`
+    to the typed text again: every Enter ran the edit twice and sent the typed text ('5 klbf') back over the
+    converted one (22.241) before the converted one again: two extra messages, and a window in which a late
+    write-back lands over a newer edit. The value is also handled at once, not after Panel's 50 ms debounce
+    (it changes on Enter or blur only, never per keystroke)."""
+
+    _priority_changes = ["value"]
+
+    def _get_model(self, doc, root=None, parent=None, comm=None):
+        return super(pn.widgets.TextInput, self)._get_model(doc, root, parent, comm)  # without 'enter-pressed'
+
+    def resend(self) -> None:
+        """Send the box's value to the browser even if the browser sent that very text: a write-back of an
+        earlier edit (another text) may reach the browser after the user typed this one, and would stay on
+        screen (typed 26, box shows 25.8) because the server believes the browser already shows 26."""
+        for model, _ in list(self._models.values()):
+            doc = model.document
+            if doc is not None:
+                doc.callbacks.notify_change(model, "value", self.value, self.value)
+
+
 class QuantityForm(pn.viewable.Viewer):
     """Base: parameters mirror case keys in display units. Subclasses set FIELDS and __panel__."""
 
@@ -233,14 +257,18 @@ class QuantityForm(pn.viewable.Viewer):
         if self._boxes.get(name):
             return self._boxes[name][0]  # one box per input (a test and the layout share it)
         p = self.param[name]
-        box = pn.widgets.TextInput(label=p.label, description=p.doc, **kw)
+        box = TypedBox(label=p.label, description=p.doc, **kw)
         box._detf_shown = None
         self._boxes.setdefault(name, []).append(box)
 
         def typed(event):
-            if event.new == getattr(box, "_detf_shown", None):
+            shown = getattr(box, "_detf_shown", None)
+            if event.new == shown:
                 return  # our own redraw, not a user edit
-            self.type_text(name, event.new)
+            with pn.io.hold():  # the box, the case's views and the message: one message to the browser
+                self.type_text(name, event.new)
+                if box.value == event.new and shown != event.new:
+                    box.resend()  # the box keeps the typed text: make sure no earlier write-back stays over it
         box.param.watch(typed, "value")
         self._show(name)
         return box

@@ -7,7 +7,7 @@ import param
 
 from dashboard import plots
 from dashboard.exports import trajectory_frame
-from dashboard.forms import QuantityForm, quantity
+from dashboard.forms import QuantityForm, TypedBox, quantity
 from dashboard import uploads
 from dashboard.common import HEADER_WRAP, ExportBar, Live
 from dashboard.text import plain, quote
@@ -33,9 +33,8 @@ class TrajectoryView(QuantityForm):
         super().__init__(session, **params)
         self.upload_box = pn.Column(sizing_mode="stretch_width", margin=0)
         self._new_dropper()
-        self.azimuth_box = pn.widgets.TextInput(label=self.param.vs_azimuth.label, width=200,
-                                                description=self.param.vs_azimuth.doc,
-                                                css_classes=["detf-vs-azimuth"])
+        self.azimuth_box = TypedBox(label=self.param.vs_azimuth.label, width=200,
+                                    description=self.param.vs_azimuth.doc, css_classes=["detf-vs-azimuth"])
         self.azimuth_box.param.watch(self._on_azimuth_text, "value")
         self.table = pn.widgets.Tabulator(trajectory_frame(session.trajectory, session.units), disabled=True,
                                           show_index=False, height=280, sizing_mode="stretch_width",
@@ -43,10 +42,9 @@ class TrajectoryView(QuantityForm):
                                           formatters=self._formatters())
         self.source = pn.pane.Markdown(self._source_text(), sizing_mode="stretch_width", margin=(0, 10))
         self.export_bar = ExportBar("trajectory", session)
-        self.name_box = pn.widgets.TextInput(label="Well / case name", value=session.case.name,
-                                             description="Goes into the case file's name, the report and the "
-                                                         "export file names.",
-                                             sizing_mode="stretch_width", css_classes=["detf-case-name"])
+        self.name_box = TypedBox(label="Well / case name", value=session.case.name,
+                                 description="Goes into the case file's name, the report and the export file names.",
+                                 sizing_mode="stretch_width", css_classes=["detf-case-name"])
         self.name_box.param.watch(self._on_name, "value")
         self.bit_button = pn.widgets.Button(label=self._bit_label(), color="warning", sizing_mode="stretch_width",
                                             disabled=session.suggested_bit_depth is None,
