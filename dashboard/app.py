@@ -196,14 +196,21 @@ class App(pn.viewable.Viewer):
         self.tabs = pn.Tabs(*[(title, slot) for (title, _), slot in zip(tabs, self._tab_slots)], dynamic=False,
                             sizing_mode="stretch_width")
         self.tabs.param.watch(lambda e: self.load_tab(e.new), "active")
+        self._tell_on_screen(self.tabs.active)
         return [alert, self.tabs]
 
     def load_tab(self, index: int) -> None:
-        """Put tab `index`'s view in place (once)."""
+        """Put tab `index`'s view in place (once), and tell the views that redraw only on screen which one is."""
+        self._tell_on_screen(index)
         if index in self._tab_loaded or not 0 <= index < len(self._tab_slots):
             return
         self._tab_loaded.add(index)
         self._tab_slots[index].objects = [self._tab_views[index]]
+
+    def _tell_on_screen(self, index: int) -> None:
+        for i, view in enumerate(self._tab_views):
+            if hasattr(view, "on_screen"):
+                view.on_screen(i == index)
 
     def tab_list(self) -> list[tuple[str, object]]:
         """The main area's tabs, in order: (title, view). A new view adds one entry here."""

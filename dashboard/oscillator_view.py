@@ -2,6 +2,8 @@
 placement-sweep range that the Run button uses."""
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import panel as pn
 import param
@@ -9,6 +11,16 @@ import param
 from dashboard import units as U
 from dashboard.forms import QuantityForm, quantity
 from engine.study import MIN_DISTANCE_FROM_BIT
+
+
+@functools.lru_cache(maxsize=16)
+def _tools_fitting(hole_diameter: float) -> tuple:
+    """(name, key) of the catalogue tools that fit a hole of `hole_diameter` (m). Cached: reading the catalogue
+    converts every record's units with pint (≈ 40 ms), and every edit of the case asks again."""
+    from engine.hydraulics import load_catalogue, tools_for_hole
+
+    tools = load_catalogue()
+    return tuple((tools[k]["name"], k) for k in tools_for_hole(hole_diameter, tools))
 
 
 class OscillatorView(QuantityForm):
@@ -43,11 +55,7 @@ class OscillatorView(QuantityForm):
         session.param.watch(self._on_case_tool, ["case", "units"])
 
     def _tool_options(self) -> dict:
-        from engine.hydraulics import load_catalogue, tools_for_hole
-
-        tools = load_catalogue()
-        fits = tools_for_hole(self.session.case.hole.bit_diameter, tools)
-        return {"none (the values below)": "", **{tools[k]["name"]: k for k in fits}}
+        return {"none (the values below)": "", **dict(_tools_fitting(self.session.case.hole.bit_diameter))}
 
     def pick_tool(self, key: str) -> bool:
         """Use catalogue tool `key` ('' for none): its geometry, spring and hydraulics replace the tool's values,

@@ -225,7 +225,10 @@ class Session(param.Parameterized):
         if td is None and defer and self.background is not None:
             self.background(lambda: _profile(case, key), lambda td: self._publish_profile(td, case, key))
             return out
-        out.update(profile=td if td is not None else _profile(case, key), profile_case=case)
+        td = td if td is not None else _profile(case, key)
+        if td is not self.profile:  # param fires on every set, even of the same object: views redraw for nothing
+            out["profile"] = td
+        out["profile_case"] = case
         return out
 
     def _publish_profile(self, td, case: Case, key: str) -> None:

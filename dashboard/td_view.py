@@ -143,6 +143,9 @@ class TorqueDragView(pn.viewable.Viewer):
         self.fit_button.on_click(lambda e: self.calibrate())
         self.use_button = pn.widgets.Button(label="Use these friction factors", color="success", disabled=True)
         self.use_button.on_click(lambda e: self.use_fit())
+        # Redrawn only while on screen (the app says when, `on_screen`): hidden, a new profile waits for the tab
+        # to be shown, so an edit on another tab does not pay for this tab's curves (≈ 70 ms of its round trip).
+        self._on_screen, self._behind = True, False
         session.param.watch(self._refresh, ["profile", "units"])
         session.param.watch(self._stale, ["case"])
 
@@ -252,7 +255,18 @@ class TorqueDragView(pn.viewable.Viewer):
     def _redraw(self):
         self.broom_live.send(self._broom_payload())
 
+    def on_screen(self, shown: bool) -> None:
+        """The tab was shown (True) or hidden: shown, it catches up with what changed while hidden."""
+        self._on_screen = shown
+        if shown and self._behind:
+            self._behind = False
+            self._refresh()
+            self._redraw()
+
     def _refresh(self, *events):
+        if not self._on_screen:
+            self._behind = True
+            return
         self.profile_live.send(self._profile_payload())
         self.summary.object = self._summary_text()
         if any(e.name == "units" for e in events):

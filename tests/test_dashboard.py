@@ -794,3 +794,24 @@ def test_a_late_profile_never_overwrites_a_newer_edit(app):
     assert app.session.profile_case.oscillator.distance_from_bit == 300.0
     assert app.profile.top.pipe.data["tool_md"] == pytest.approx(bit - 300.0)
     assert box.value == "300"
+
+
+def test_an_edit_redraws_only_what_it_changes_and_a_hidden_tab_catches_up(app):
+    """An edit that leaves the static profile as it was (force amplitude: not in the profile) sends the profile
+    views nothing; an edit that moves it (the tool 201 -> 350 m) while the Torque & drag tab is hidden is
+    drawn there when the tab is shown: its oscillator marker at MD bit − 350 m, not one edit behind.
+    (Redraws counted through the views' pipes; before, every edit redrew both profile views, shown or not.)"""
+    app.main()  # the tabs: the results tab shown, Torque & drag hidden
+    td = app.torque_drag
+    sent = {"profile": 0, "td": 0}
+    app.profile.top.pipe.add_subscriber(lambda **kw: sent.__setitem__("profile", sent["profile"] + 1))
+    td.profile_live.pipe.add_subscriber(lambda **kw: sent.__setitem__("td", sent["td"] + 1))
+    app.oscillator.type_text("force", "5 klbf")
+    assert app.session.case.oscillator.force_amplitude == pytest.approx(22241.1, abs=0.1)
+    assert sent == {"profile": 0, "td": 0}
+    app.oscillator.type_text("distance", "350")
+    bit = app.session.case.bit_depth
+    assert app.profile.top.pipe.data["tool_md"] == pytest.approx(bit - 350.0)  # the static profile view
+    assert sent["td"] == 0  # hidden: not drawn yet
+    app.tabs.active = [title for title, _ in app.tab_list()].index("Torque & drag")
+    assert sent["td"] == 1 and td.profile_live.pipe.data["tool_md"] == pytest.approx(bit - 350.0)
