@@ -273,12 +273,14 @@ def report_html(session) -> bytes:
     date, units), the recommendation in words with the tool's MD, inclination and joints above the bit, the
     placement curve with its legend, the WOB comparison, plan view and vertical section to scale (the
     extension to the bit dashed), the static T&D profile, the string table and the case's inputs."""
+    from engine import study
+
     _load_matplotlib()
     case, s = session.case, session.units
     esc = html.escape
     fu, lu = U.label("force", s), U.label("length", s)
     traj = session.trajectory
-    where = wording.tool_position(case, traj, s)
+    where = f"Oscillator (lower end) {study.placement_words(case, s)['text']}."  # the engine's words, our units
     rec_html = "<p class='muted'>No placement sweep yet: press Run in the dashboard.</p>"
     placement_fig = wob_fig = "<p class='muted'>not run</p>"
     if session.placement is not None:
@@ -341,14 +343,14 @@ def report_html(session) -> bytes:
 </table>
 <p class="muted">DETF = mean WOB with the oscillator − mean WOB without it (transient slide-drilling simulation,
 hookload held constant).</p>
-<section><h2>Recommendation</h2>{rec_html}<p>{esc(where["sentence"])}</p></section>
+<section><h2>Recommendation</h2>{rec_html}<p>{esc(where)}</p></section>
 <section><h2>DETF versus placement</h2>{placement_fig}</section>
 <section><h2>WOB with and without the tool (tool {wording.human(U.to_display(case.oscillator.distance_from_bit, 'length', s))} {lu} from the bit)</h2>
 {wob_fig}{wob_rows}</section>
 <section class="pagebreak"><h2>Trajectory: plan view and vertical section (to scale)</h2>{traj_fig}</section>
 <section><h2>Static slack-off profile (soft string)</h2>{profile_fig}</section>
 <section class="pagebreak"><h2>String from the bit up (tool in place)</h2>
-<p>{esc(where["sentence"])}</p><table><tr>{string_head}</tr>{string_rows}</table></section>
+<p>{esc(where)}</p><table><tr>{string_head}</tr>{string_rows}</table></section>
 <section><h2>Case</h2><div class="cols"><table>{''.join(inputs[:half])}</table><table>{''.join(inputs[half:])}</table></div></section>
 <section><h2>Survey: what the reader found</h2><ul class="notes">{''.join(f'<li>{esc(n)}</li>' for n in survey_notes) or '<li>nothing to note</li>'}</ul></section>
 <section><h2>Notes</h2><ul class="notes">{''.join(f'<li>{esc(n)}</li>' for n in notes) or '<li>none</li>'}</ul></section>

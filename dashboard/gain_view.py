@@ -65,7 +65,7 @@ def gain_text(gain, case, system="si") -> str:
                 if basis == "static_wob" else " (the tool run keeps the baseline's hookload)")
              + f"; the rest (tool weight along the hole, mud drag, pulser mean) is "
                f"{U.to_display(b['detf_N'] - b['released_total_N'] + b['hookload_change_N'], 'force', system):,.2f} {fu}.",
-             f"DETF basis: **{basis}**. Placement: {plain(study.placement_words(case)['text'])}."]
+             f"DETF basis: **{basis}**. Placement: {plain(study.placement_words(case, system)['text'])}."]
     return "\n\n".join(lines)
 
 

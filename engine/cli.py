@@ -226,7 +226,7 @@ def _tool_summary(case, d, out: Output) -> dict:
     from engine import study
 
     t = case.tool
-    p = study.placement_words(case)
+    p = study.placement_words(case, out.system)
     tool = {"catalogue": t.catalogue, "catalogue_name": t.catalogue_name,
             "frequency_Hz": t.frequency, out.name("force_amplitude", "force"): out.value(t.force_amplitude, "force"),
             "pressure_drop_Pa": t.pressure_drop, "mean_pressure_drop_Pa": t.mean_pressure_drop,

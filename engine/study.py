@@ -22,7 +22,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pandas as pd
 
-from engine import dynamics, limits, runner
+from engine import dynamics, limits, runner, wording
 from engine.case import FIXED_TRANSIENT, Case, canonical_json
 from engine.errors import InputError
 from engine.model import Model, assemble, element_length_for
@@ -819,14 +819,16 @@ def friction_release(d: Detf, bin_length: float = 10.0) -> FrictionRelease:
                            sliding_baseline=slide_b, tool_md=ft.tool_md, bit_md=bit, budget=budget)
 
 
-def placement_words(case: Case) -> dict:
-    """The tool's placement as a driller says it (SI numbers and a sentence).
+def placement_words(case: Case, system: str = "si") -> dict:
+    """The tool's placement as a driller says it (SI numbers and a sentence in `system` units, "si" or
+    "field").
 
     distance_from_bit_m (bit to the tool's lower end), md_m / md_top_m (MD of the tool's lower end and top),
     inclination_deg at the tool's lower end, and the connection nearest to it counted from the bit for the
     string as built: joints_below (joints and single parts below that connection) and offset_m (tool's lower
     end minus that connection, m; the tool replaces pipe, so it rarely sits exactly on one), plus `text`.
     """
+    q = wording.q
     osc = case.oscillator
     d = osc.distance_from_bit
     md = case.bit_depth - d
@@ -849,8 +851,9 @@ def placement_words(case: Case) -> dict:
     below = labels[i]
     joints = sum(c for _, c in below)
     parts = " + ".join(f"{c} × {name}" for name, c in below) or "nothing"
-    text = (f"{d:.0f} m above the bit (MD {md:.0f} m, inclination {inc:.1f}°), "
-            f"{'at' if abs(d - conns[i]) < 0.5 else 'nearest'} the connection above joint {joints} from the bit "
-            f"({parts}){'' if abs(d - conns[i]) < 0.5 else f', {d - conns[i]:+.1f} m from it'}")
+    off = d - conns[i]
+    text = (f"{q(d, 'length', system, 0)} above the bit (MD {q(md, 'length', system, 0)}, inclination {inc:.1f}°), "
+            f"{'at' if abs(off) < 0.5 else 'nearest'} the connection above joint {joints} from the bit ({parts})"
+            + ("" if abs(off) < 0.5 else f", {'+' if off > 0 else '-'}{q(abs(off), 'length', system, 1)} from it"))
     return {"distance_from_bit_m": d, "md_m": md, "md_top_m": md - osc.length, "inclination_deg": inc,
             "joints_below": joints, "offset_m": d - conns[i], "text": text}

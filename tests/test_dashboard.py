@@ -815,3 +815,19 @@ def test_an_edit_redraws_only_what_it_changes_and_a_hidden_tab_catches_up(app):
     assert sent["td"] == 0  # hidden: not drawn yet
     app.tabs.active = [title for title, _ in app.tab_list()].index("Torque & drag")
     assert sent["td"] == 1 and td.profile_live.pipe.data["tool_md"] == pytest.approx(bit - 350.0)
+
+
+def test_report_words_the_placement_as_the_engine_does_in_the_display_units(app):
+    """The report's placement sentence is the engine's (`study.placement_words`, as the CLI and the gain tab
+    say it), in the session's units: with the tool 201 m = 659 ft from the bit, on the connection above joint
+    22 (3 HWDP + 19 DP), in field units the report says '659 ft above the bit (MD 12,904 ft …'."""
+    import html
+
+    from engine import study
+
+    app.session.units = "field"
+    page = exports.report_html(app.session).decode()
+    words = study.placement_words(app.session.case, "field")["text"]
+    assert words.startswith("659 ft above the bit (MD 12,904 ft, inclination 90.0°)")
+    assert "joint 22 from the bit (3 × 5in HWDP + 19 × 5in DP)" in words
+    assert html.escape(words) in page
