@@ -12,6 +12,7 @@ import io
 import panel as pn
 
 from dashboard import exports, runs, uploads
+from dashboard.common import Note
 from dashboard.gain_view import GainView
 from dashboard.map_view import MapView
 from dashboard.oscillator_view import OscillatorView, SweepSettings
@@ -175,8 +176,8 @@ class App(pn.viewable.Viewer):
 
     def main(self):
         s = self.session
-        alert = pn.pane.Alert(plain(s.alert), alert_type=s.alert_kind, visible=bool(s.alert), sizing_mode="stretch_width",
-                              name="alert", css_classes=["detf-alert"])
+        alert = Note(plain(s.alert), alert_type=s.alert_kind, visible=bool(s.alert), sizing_mode="stretch_width",
+                     name="alert", css_classes=["detf-alert"])
 
         def show(*events):
             alert.param.update(object=plain(s.alert), alert_type=s.alert_kind, visible=bool(s.alert))

@@ -1,6 +1,7 @@
 """Helpers that several views share (each view imports state, forms, plots and this module, not its
 siblings): the export bar under each plot, the DynamicMap option that lets a new frame set the axis ranges,
-the live plot fed through a Pipe, and the Tabulator option that wraps column titles."""
+the live plot fed through a Pipe, the Tabulator option that wraps column titles, and text panes whose
+updates send only their text."""
 from __future__ import annotations
 
 import io
@@ -13,6 +14,29 @@ from dashboard import exports
 from engine.errors import InputError
 
 HEADER_WRAP = {"columnDefaults": {"headerWordWrap": True}}  # Tabulator option: titles wrap, not cut
+
+
+class _TextOnly:
+    """A text pane whose new `object` sends its text, not its stylesheets again.
+
+    Panel 1.9.4 recomputes a pane's stylesheets on every update with the design's own theme sheets
+    (bootstrap.min.css, …) that the first render inside the template leaves out, so the first update of each
+    pane swapped its stylesheets in the browser: ~400 ms of style recalculation and re-rendering on the first
+    edit of a session (the converted value waited for it). The pane keeps the stylesheets it was drawn with;
+    a change of its `stylesheets` parameter still goes through Panel's own path."""
+
+    def _update(self, ref, model):
+        props = self._get_properties(model.document)
+        props.pop("stylesheets", None)
+        model.update(**props)
+
+
+class Text(_TextOnly, pn.pane.Markdown):
+    """Markdown updated in place (see _TextOnly)."""
+
+
+class Note(_TextOnly, pn.pane.Alert):
+    """An alert box updated in place (see _TextOnly)."""
 
 
 class ExportBar(pn.viewable.Viewer):

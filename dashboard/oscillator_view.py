@@ -9,6 +9,7 @@ import panel as pn
 import param
 
 from dashboard import units as U
+from dashboard.common import Text
 from dashboard.forms import QuantityForm, quantity
 from engine.study import MIN_DISTANCE_FROM_BIT
 
@@ -44,14 +45,14 @@ class OscillatorView(QuantityForm):
 
     def __init__(self, session, **params):
         super().__init__(session, **params)
-        self._info = pn.pane.Markdown(self._wave_text(), margin=(0, 10))
+        self._info = Text(self._wave_text(), margin=(0, 10))
         session.param.watch(lambda *e: setattr(self._info, "object", self._wave_text()), ["case", "units"])
         # A catalogue tool by size (those that fit the hole), and the tool as it runs (from the flow rate).
         self.tool_pick = pn.widgets.Select(name="Catalogue tool (fits the hole)", options=self._tool_options(),
                                            value=session.case.oscillator and session.case.document["oscillator"]
                                            .get("catalogue", ""), css_classes=["detf-tool-pick"])
         self.tool_pick.param.watch(lambda e: self.pick_tool(e.new), "value")
-        self._tool = pn.pane.Markdown(self._tool_text(), margin=(0, 10), styles={"font-size": "0.9em"})
+        self._tool = Text(self._tool_text(), margin=(0, 10), styles={"font-size": "0.9em"})
         session.param.watch(self._on_case_tool, ["case", "units"])
 
     def _tool_options(self) -> dict:

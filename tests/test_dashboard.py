@@ -831,3 +831,24 @@ def test_report_words_the_placement_as_the_engine_does_in_the_display_units(app)
     assert words.startswith("659 ft above the bit (MD 12,904 ft, inclination 90.0°)")
     assert "joint 22 from the bit (3 × 5in HWDP + 19 × 5in DP)" in words
     assert html.escape(words) in page
+
+
+def test_text_updates_send_the_text_not_new_stylesheets():
+    """Rendered in the template (a Bokeh document, as served), an edit's texts (the tool line on the
+    Oscillator tab, the message box) update their text and keep the stylesheets they were drawn with. Panel's
+    own Markdown added the theme's sheets (4 -> 7, bootstrap.min.css among them) on its first update, which
+    cost the browser ~0.2-0.4 s of restyling on a session's first edit."""
+    import panel as pn
+    from bokeh.document import Document
+
+    app = App()
+    doc = Document()
+    app.template().server_doc(doc)
+    app.load_tab([title for title, _ in app.tab_list()].index("Oscillator & operation"))
+    (tool, _), = app.oscillator._tool._models.values()
+    alert = next(m for m in doc.models if "detf-alert" in (getattr(m, "css_classes", None) or []))
+    before = {id(m): list(m.stylesheets) for m in (tool, alert)}
+    with pn.io.hold(doc):
+        assert app.oscillator.type_text("force", "5 klbf")
+    assert "22.2 kN" in tool.text and "22.241 kN" in alert.text  # the texts did change
+    assert {id(m): list(m.stylesheets) for m in (tool, alert)} == before
