@@ -2,13 +2,26 @@
 placement-sweep range that the Run button uses."""
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import panel as pn
 import param
 
 from dashboard import units as U
+from dashboard.common import Text
 from dashboard.forms import QuantityForm, quantity
 from engine.study import MIN_DISTANCE_FROM_BIT
+
+
+@functools.lru_cache(maxsize=16)
+def _tools_fitting(hole_diameter: float) -> tuple:
+    """(name, key) of the catalogue tools that fit a hole of `hole_diameter` (m). Cached: reading the catalogue
+    converts every record's units with pint (≈ 40 ms), and every edit of the case asks again."""
+    from engine.hydraulics import load_catalogue, tools_for_hole
+
+    tools = load_catalogue()
+    return tuple((tools[k]["name"], k) for k in tools_for_hole(hole_diameter, tools))
 
 
 class OscillatorView(QuantityForm):
@@ -32,22 +45,18 @@ class OscillatorView(QuantityForm):
 
     def __init__(self, session, **params):
         super().__init__(session, **params)
-        self._info = pn.pane.Markdown(self._wave_text(), margin=(0, 10))
+        self._info = Text(self._wave_text(), margin=(0, 10))
         session.param.watch(lambda *e: setattr(self._info, "object", self._wave_text()), ["case", "units"])
         # A catalogue tool by size (those that fit the hole), and the tool as it runs (from the flow rate).
         self.tool_pick = pn.widgets.Select(name="Catalogue tool (fits the hole)", options=self._tool_options(),
                                            value=session.case.oscillator and session.case.document["oscillator"]
                                            .get("catalogue", ""), css_classes=["detf-tool-pick"])
         self.tool_pick.param.watch(lambda e: self.pick_tool(e.new), "value")
-        self._tool = pn.pane.Markdown(self._tool_text(), margin=(0, 10), styles={"font-size": "0.9em"})
+        self._tool = Text(self._tool_text(), margin=(0, 10), styles={"font-size": "0.9em"})
         session.param.watch(self._on_case_tool, ["case", "units"])
 
     def _tool_options(self) -> dict:
-        from engine.hydraulics import load_catalogue, tools_for_hole
-
-        tools = load_catalogue()
-        fits = tools_for_hole(self.session.case.hole.bit_diameter, tools)
-        return {"none (the values below)": "", **{tools[k]["name"]: k for k in fits}}
+        return {"none (the values below)": "", **dict(_tools_fitting(self.session.case.hole.bit_diameter))}
 
     def pick_tool(self, key: str) -> bool:
         """Use catalogue tool `key` ('' for none): its geometry, spring and hydraulics replace the tool's values,

@@ -794,3 +794,61 @@ def test_a_late_profile_never_overwrites_a_newer_edit(app):
     assert app.session.profile_case.oscillator.distance_from_bit == 300.0
     assert app.profile.top.pipe.data["tool_md"] == pytest.approx(bit - 300.0)
     assert box.value == "300"
+
+
+def test_an_edit_redraws_only_what_it_changes_and_a_hidden_tab_catches_up(app):
+    """An edit that leaves the static profile as it was (force amplitude: not in the profile) sends the profile
+    views nothing; an edit that moves it (the tool 201 -> 350 m) while the Torque & drag tab is hidden is
+    drawn there when the tab is shown: its oscillator marker at MD bit − 350 m, not one edit behind.
+    (Redraws counted through the views' pipes; before, every edit redrew both profile views, shown or not.)"""
+    app.main()  # the tabs: the results tab shown, Torque & drag hidden
+    td = app.torque_drag
+    sent = {"profile": 0, "td": 0}
+    app.profile.top.pipe.add_subscriber(lambda **kw: sent.__setitem__("profile", sent["profile"] + 1))
+    td.profile_live.pipe.add_subscriber(lambda **kw: sent.__setitem__("td", sent["td"] + 1))
+    app.oscillator.type_text("force", "5 klbf")
+    assert app.session.case.oscillator.force_amplitude == pytest.approx(22241.1, abs=0.1)
+    assert sent == {"profile": 0, "td": 0}
+    app.oscillator.type_text("distance", "350")
+    bit = app.session.case.bit_depth
+    assert app.profile.top.pipe.data["tool_md"] == pytest.approx(bit - 350.0)  # the static profile view
+    assert sent["td"] == 0  # hidden: not drawn yet
+    app.tabs.active = [title for title, _ in app.tab_list()].index("Torque & drag")
+    assert sent["td"] == 1 and td.profile_live.pipe.data["tool_md"] == pytest.approx(bit - 350.0)
+
+
+def test_report_words_the_placement_as_the_engine_does_in_the_display_units(app):
+    """The report's placement sentence is the engine's (`study.placement_words`, as the CLI and the gain tab
+    say it), in the session's units: with the tool 201 m = 659 ft from the bit, on the connection above joint
+    22 (3 HWDP + 19 DP), in field units the report says '659 ft above the bit (MD 12,904 ft …'."""
+    import html
+
+    from engine import study
+
+    app.session.units = "field"
+    page = exports.report_html(app.session).decode()
+    words = study.placement_words(app.session.case, "field")["text"]
+    assert words.startswith("659 ft above the bit (MD 12,904 ft, inclination 90.0°)")
+    assert "joint 22 from the bit (3 × 5in HWDP + 19 × 5in DP)" in words
+    assert html.escape(words) in page
+
+
+def test_text_updates_send_the_text_not_new_stylesheets():
+    """Rendered in the template (a Bokeh document, as served), an edit's texts (the tool line on the
+    Oscillator tab, the message box) update their text and keep the stylesheets they were drawn with. Panel's
+    own Markdown added the theme's sheets (4 -> 7, bootstrap.min.css among them) on its first update, which
+    cost the browser ~0.2-0.4 s of restyling on a session's first edit."""
+    import panel as pn
+    from bokeh.document import Document
+
+    app = App()
+    doc = Document()
+    app.template().server_doc(doc)
+    app.load_tab([title for title, _ in app.tab_list()].index("Oscillator & operation"))
+    (tool, _), = app.oscillator._tool._models.values()
+    alert = next(m for m in doc.models if "detf-alert" in (getattr(m, "css_classes", None) or []))
+    before = {id(m): list(m.stylesheets) for m in (tool, alert)}
+    with pn.io.hold(doc):
+        assert app.oscillator.type_text("force", "5 klbf")
+    assert "22.2 kN" in tool.text and "22.241 kN" in alert.text  # the texts did change
+    assert {id(m): list(m.stylesheets) for m in (tool, alert)} == before
