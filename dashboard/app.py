@@ -42,7 +42,7 @@ class App(pn.viewable.Viewer):
         self.placement_settings = SweepSettings(s, ["oscillator.distance_from_bit"], prefix="placement")
         self.sweep_settings = SweepSettings(s, [k for k in SWEEPABLE if k != "oscillator.distance_from_bit"]
                                             + ["oscillator.distance_from_bit"])
-        self.results = ResultsView(s)
+        self.results = ResultsView(s, self.runner)
         self.profile = ProfileView(s)
         self.torque_drag = TorqueDragView(s)
         self.gain = GainView(s)
@@ -57,7 +57,7 @@ class App(pn.viewable.Viewer):
         self.run_button.on_click(lambda e: self.run())
         self.sweep_button.on_click(lambda e: self.run_sweep())
         self.cancel_button.on_click(lambda e: self.runner.cancel())
-        self.sweeps = SweepView(s, self.sweep_settings, self.sweep_button)
+        self.sweeps = SweepView(s, self.sweep_settings, self.sweep_button, self.runner)
 
         # Chunked and capped on the server too (a 25 MB case in one websocket message dropped the session).
         self.case_upload = uploads.BoundedDropper(

@@ -96,13 +96,24 @@ def decimate(x, y, max_points: int):
 
 
 # ------------------------------------------------------------------------------------------------- results
-def wob_series(detf, system="si", backend="bokeh", transient=None, max_points=3000, framewise=True):
-    """WOB(t) with and without the tool, their means after the start-up, and the DETF between them."""
+# Each results plot is a layout (plain numbers, lines and labels in display units; no plotting library) and a
+# drawing of it: HoloViews here (exports, matplotlib or bokeh), native Bokeh in dashboard/figures.py (the live
+# page, updated in place). Both draw the same layout.
+
+
+def _label(text, unit) -> str:
+    return f"{text} ({unit})" if unit else text
+
+
+def wob_layout(detf, system="si", transient=None, max_points=3000) -> dict:
+    """What the WOB comparison shows (display units): both series (decimated), their means, the DETF arrow,
+    labels (x, y, text, colour, size pt, horizontal and vertical alignment), title and y range; with no
+    result, a `hint`."""
     fu = U.label("force", system)
-    t_dim, w_dim = hv.Dimension("time", label="Time", unit="s"), hv.Dimension("wob", label="WOB", unit=fu)
-    title = "WOB at the bit, with and without the oscillator"
+    out = {"title": "WOB at the bit, with and without the oscillator", "x_label": "Time (s)",
+           "y_label": _label("WOB", fu)}
     if detf is None:
-        return placeholder("Press Run to simulate", backend, t_dim, w_dim, title)
+        return {**out, "hint": "Press Run to simulate"}
     f = U.factor("force", system)
     base_t, base_w = decimate(detf.baseline.time, detf.baseline.wob * f, max_points)
     tool_t, tool_w = decimate(detf.tool.time, detf.tool.wob * f, max_points)
@@ -113,52 +124,86 @@ def wob_series(detf, system="si", backend="bokeh", transient=None, max_points=30
     y_max, y_min = float(max(base_w.max(), tool_w.max())), float(min(base_w.min(), tool_w.min()))
     span = max(y_max - y_min, 1e-6)
     top, bottom = y_max + 0.16 * span, y_min - 0.16 * span
-    label_x = (transient or 0.0) + 0.01 * t_end
-    parts = []
+    texts = []
     if transient:
-        parts.append(_span(0, transient, backend))
-        parts.append(_text(transient / 2, top, "start-up (discarded)", backend, color=GREY, size=9, halign="center",
-                           valign="top"))
-        label_x = transient + 0.01 * t_end
+        texts.append((transient / 2, top, "start-up (discarded)", GREY, 9, "center", "top"))
+    texts += [(t_end, top, f"mean with tool (dashed) {m_tool:.1f} {fu}", TOOL, 10, "right", "top"),
+              (t_end, bottom, f"mean without tool (dashed) {m_base:.1f} {fu}", BASE, 10, "right", "bottom")]
+    arrow_x = t_end * 0.5 if not transient else transient + (t_end - transient) * 0.5
+    texts.append((arrow_x, (m_base + m_tool) / 2, f"  DETF {value:+.2f} ± {err_text(err)} {fu}", ACCENT, 11,
+                  "left", "center"))
+    return {**out, "title": f"{out['title']}: DETF = {value:.2f} ± {err_text(err)} {fu}",
+            "base": (base_t, base_w), "tool": (tool_t, tool_w), "means": (m_base, m_tool), "transient": transient,
+            "arrow": (arrow_x, m_base, arrow_x, m_tool), "texts": texts, "x_range": (0.0, t_end),
+            "y_range": (bottom - 0.04 * span, top + 0.04 * span)}
+
+
+def _text_el(t, backend):
+    x, y, text, color, size, halign, valign = t
+    return _text(x, y, text, backend, color=color, size=size, halign=halign, valign=valign)
+
+
+def _hint_plot(layout, backend, x, y):
+    return placeholder(layout["hint"], backend, x, y, layout["title"])
+
+
+def wob_series(detf, system="si", backend="bokeh", transient=None, max_points=3000, framewise=True):
+    """WOB(t) with and without the tool, their means after the start-up, and the DETF between them."""
+    fu = U.label("force", system)
+    t_dim, w_dim = hv.Dimension("time", label="Time", unit="s"), hv.Dimension("wob", label="WOB", unit=fu)
+    lay = wob_layout(detf, system, transient, max_points)
+    if "hint" in lay:
+        return _hint_plot(lay, backend, t_dim, w_dim)
+    (base_t, base_w), (tool_t, tool_w), (m_base, m_tool) = lay["base"], lay["tool"], lay["means"]
+    parts = [_span(0, transient, backend)] if transient else []
     parts += [
         hv.Curve((base_t, base_w), t_dim, w_dim, label="without tool").opts(**_line(backend, BASE, width=1.2)),
         hv.Curve((tool_t, tool_w), t_dim, w_dim, label="with tool").opts(**_line(backend, TOOL, width=1.2, alpha=0.85)),
         hv.HLine(m_base).opts(**_line(backend, BASE, "dashed", 2.5)),
         hv.HLine(m_tool).opts(**_line(backend, TOOL, "dashed", 2.5)),
-        _text(t_end, top, f"mean with tool (dashed) {m_tool:.1f} {fu}", backend, color=TOOL, halign="right",
-              valign="top"),
-        _text(t_end, bottom, f"mean without tool (dashed) {m_base:.1f} {fu}", backend, color=BASE, halign="right",
-              valign="bottom"),
+        hv.Segments([lay["arrow"]]).opts(**_opts(backend, dict(color=ACCENT), bokeh=dict(line_width=3),
+                                                 mpl=dict(linewidth=2.5))),
     ]
-    arrow_x = t_end * 0.5 if not transient else transient + (t_end - transient) * 0.5
-    parts.append(hv.Segments([(arrow_x, m_base, arrow_x, m_tool)]).opts(
-        **_opts(backend, dict(color=ACCENT), bokeh=dict(line_width=3), mpl=dict(linewidth=2.5))))
-    parts.append(_text(arrow_x, (m_base + m_tool) / 2, f"  DETF {value:+.2f} ± {err_text(err)} {fu}", backend,
-                       color=ACCENT, size=11, valign="center"))
-    return hv.Overlay(parts).opts(**_frame_opts(backend, f"{title}: DETF = {value:.2f} ± {err_text(err)} {fu}",
-                                                framewise, legend=True, x=t_dim, y=w_dim,
-                                                legend_position="right", ylim=(bottom - 0.04 * span,
-                                                                                  top + 0.04 * span)))
+    parts += [_text_el(t, backend) for t in lay["texts"]]
+    return hv.Overlay(parts).opts(**_frame_opts(backend, lay["title"], framewise, legend=True, x=t_dim, y=w_dim,
+                                                legend_position="right", ylim=lay["y_range"]))
 
 
-def placement(sweep, system="si", backend="bokeh", framewise=True, current=None):
-    """DETF versus distance from bit with error bars, ¼λ/½λ lines, the 75 m limit and the recommendation."""
-    lu, fu = U.label("length", system), U.label("force", system)
-    x_dim = hv.Dimension("distance", label="Distance from bit", unit=lu)
-    y_dim = hv.Dimension("detf", label="DETF", unit=fu)
-    title = "DETF versus oscillator placement"
-    if sweep is None:
-        return placeholder("Press Run to sweep the placement", backend, x_dim, y_dim, title)
+def families(table, sweep, system, fx, ff) -> list[dict]:
+    """One curve per series value (or one): label, colour and x, y, error arrays in display units."""
+    from dashboard.state import QUANTITIES
+
+    groups = [(None, table)] if "series" not in table else list(table.groupby("series", sort=False))
+    out = []
+    for i, (sv, g) in enumerate(groups):
+        g = g.sort_values("value")
+        if sv is None:
+            label = "simulated DETF ± 1 s.e."
+        else:
+            text, dim, _ = QUANTITIES[sweep.series_key]
+            shown = U.to_display(float(sv), dim, system)
+            label = f"{text} {shown:.4g} {U.label(dim, system)}".strip()
+        out.append({"label": label, "color": PALETTE[i % len(PALETTE)], "x": g["value"].to_numpy() * fx,
+                    "y": g["detf_N"].to_numpy() * ff, "e": g["detf_err_N"].to_numpy() * ff})
+    return out
+
+
+def placement_layout(sweep, system="si", current=None) -> dict:
+    """What the placement plot shows (display units): the MWD zone, ¼λ peaks and ½λ dips (x), the curves, the
+    recommended point and the current placement (x), labels (as in `wob_layout`), title and y range; with no
+    sweep, a `hint`."""
     from engine.study import MIN_DISTANCE_FROM_BIT
 
+    lu, fu = U.label("length", system), U.label("force", system)
+    out = {"title": "DETF versus oscillator placement", "x_label": _label("Distance from bit", lu),
+           "y_label": _label("DETF", fu)}
+    if sweep is None:
+        return {**out, "hint": "Press Run to sweep the placement"}
     fl, ff = U.factor("length", system), U.factor("force", system)
     table = sweep.table
-    parts = [_span(0, MIN_DISTANCE_FROM_BIT * fl, backend, color=DIP, alpha=0.08)]
     ov = sweep.overlay or {}
-    for n, d in enumerate(ov.get("peaks_m", [])):
-        parts.append(_vline(d * fl, backend, PEAK, "dashed"))
-    for d in ov.get("dips_m", []):
-        parts.append(_vline(d * fl, backend, DIP, "dotted"))
+    peaks = [d * fl for d in ov.get("peaks_m", [])]
+    dips = [d * fl for d in ov.get("dips_m", [])]
     y_top = float((table["detf_N"] + table["detf_err_N"]).max() * ff)
     y_bot = float((table["detf_N"] - table["detf_err_N"]).min() * ff)
     span = max(y_top - y_bot, 1e-6)
@@ -168,60 +213,41 @@ def placement(sweep, system="si", backend="bokeh", framewise=True, current=None)
     row1, row2, foot = y_top + 0.30 * span, y_top + 0.14 * span, y_bot - 0.12 * span
 
     def side(x):  # labels near the right edge extend to the left, so they are not cut off
-        return ("right", f"{{}} ") if x > 0.75 * x_max else ("left", f" {{}}")
+        return ("right", "{} ") if x > 0.75 * x_max else ("left", " {}")
 
-    for n, d in enumerate(ov.get("peaks_m", [])):
-        parts.append(_text(d * fl, foot, f" {2 * n + 1}/4 λ", backend, color=PEAK, size=9, valign="center"))
-    for n, d in enumerate(ov.get("dips_m", [])):
+    mwd = MIN_DISTANCE_FROM_BIT * fl
+    texts = [(d, foot, f" {2 * n + 1}/4 λ", PEAK, 9, "left", "center") for n, d in enumerate(peaks)]
+    for n, d in enumerate(dips):
         half = n + 1  # dips at whole multiples of ½λ: ½λ, λ, 3/2 λ, 2λ ...
         label = "1/2 λ" if half == 1 else (f"{half // 2} λ" if half % 2 == 0 else f"{half}/2 λ")
-        parts.append(_text(d * fl, foot, f" {label.replace('1 λ', 'λ')}", backend, color=DIP, size=9,
-                           valign="center"))
-    parts.append(_text(MIN_DISTANCE_FROM_BIT * fl, row2, f" ≥ {MIN_DISTANCE_FROM_BIT * fl:.0f} {lu} (MWD)", backend,
-                       color=DIP, size=9, valign="center"))
-    parts += _families(table, sweep, system, backend, x_dim, y_dim, fl, ff)
-    rec = sweep.recommendation
-    if rec:
-        rx, ry = rec["distance_m"] * fl, rec["detf_N"] * ff
-        first = "series" in table
-        parts.append(_vline(rx, backend, ACCENT, "solid", 3, 0.5))
-        parts.append(hv.Scatter([(rx, ry)], x_dim, y_dim,
-                                label="recommended (first curve)" if first else "recommended").opts(
-            **_opts(backend, dict(color=ACCENT, marker="*"), bokeh=dict(size=22), mpl=dict(s=300))))
-        h, f = side(rx)
-        parts.append(_text(rx, row1, f.format(f"recommended {rx:.0f} {lu}"), backend, color=ACCENT, size=11,
-                           halign=h, valign="center"))
+        texts.append((d, foot, f" {label.replace('1 λ', 'λ')}", DIP, 9, "left", "center"))
+    texts.append((mwd, row2, f" ≥ {mwd:.0f} {lu} (MWD)", DIP, 9, "left", "center"))
+    rec = None
+    if sweep.recommendation:
+        r = sweep.recommendation
+        rec = (r["distance_m"] * fl, r["detf_N"] * ff, "recommended (first curve)" if "series" in table
+               else "recommended")
+        h, f = side(rec[0])
+        texts.append((rec[0], row1, f.format(f"recommended {rec[0]:.0f} {lu}"), ACCENT, 11, h, "center"))
+    cx = None
     if current is not None:
         cx = current * fl
-        parts.append(_vline(cx, backend, "black", "dashdot", 1.5, 0.6))
         h, f = side(cx)
-        if abs(cx - MIN_DISTANCE_FROM_BIT * fl) < 0.12 * x_max and h == "left":
+        if abs(cx - mwd) < 0.12 * x_max and h == "left":
             h, f = "right", "{} "  # do not write over the MWD label
-        parts.append(_text(cx, row2, f.format(f"current {cx:.0f} {lu}"), backend, color="black", size=9,
-                           halign=h, valign="center"))
+        texts.append((cx, row2, f.format(f"current {cx:.0f} {lu}"), "black", 9, h, "center"))
     lam = ov.get("wavelength_m")
     sub = f" (λ = {lam * fl:.0f} {lu} at {ov.get('frequency_hz', 0):g} Hz)" if lam else ""
-    return hv.Overlay(parts).opts(**_frame_opts(backend, title + sub, framewise, x=x_dim, y=y_dim,
-                                                legend_position="right", ylim=(foot - 0.06 * span,
-                                                                               row1 + 0.08 * span)))
+    return {**out, "title": out["title"] + sub, "mwd": mwd, "peaks": peaks, "dips": dips, "rec": rec,
+            "current": cx, "texts": texts, "families": families(table, sweep, system, fl, ff),
+            "y_range": (foot - 0.06 * span, row1 + 0.08 * span)}
 
 
-def _families(table, sweep, system, backend, x_dim, y_dim, fx, ff):
-    """One curve + error bars per series value (or one curve)."""
-    from dashboard.state import QUANTITIES
-
-    groups = [(None, table)] if "series" not in table else list(table.groupby("series", sort=False))
+def _families(fams, backend, x_dim, y_dim):
+    """HoloViews parts of `families(...)`: error bars, curve and points of each."""
     out = []
-    for i, (sv, g) in enumerate(groups):
-        g = g.sort_values("value")
-        x, y, e = g["value"].to_numpy() * fx, g["detf_N"].to_numpy() * ff, g["detf_err_N"].to_numpy() * ff
-        if sv is None:
-            label = "simulated DETF ± 1 s.e."
-        else:
-            text, dim, _ = QUANTITIES[sweep.series_key]
-            shown = U.to_display(float(sv), dim, system)
-            label = f"{text} {shown:.4g} {U.label(dim, system)}".strip()
-        color = PALETTE[i % len(PALETTE)]
+    for fam in fams:
+        x, y, e, color, label = fam["x"], fam["y"], fam["e"], fam["color"], fam["label"]
         out.append(hv.ErrorBars((x, y, e), x_dim, [y_dim, "err"]).opts(
             **_opts(backend, dict(color=color), bokeh=dict(line_width=1.5), mpl=dict(linewidth=1.2))))
         out.append(hv.Curve((x, y), x_dim, y_dim, label=label).opts(**_line(backend, color, width=2.5)))
@@ -230,24 +256,62 @@ def _families(table, sweep, system, backend, x_dim, y_dim, fx, ff):
     return out
 
 
+def placement(sweep, system="si", backend="bokeh", framewise=True, current=None):
+    """DETF versus distance from bit with error bars, ¼λ/½λ lines, the 75 m limit and the recommendation."""
+    lu, fu = U.label("length", system), U.label("force", system)
+    x_dim = hv.Dimension("distance", label="Distance from bit", unit=lu)
+    y_dim = hv.Dimension("detf", label="DETF", unit=fu)
+    lay = placement_layout(sweep, system, current)
+    if "hint" in lay:
+        return _hint_plot(lay, backend, x_dim, y_dim)
+    parts = [_span(0, lay["mwd"], backend, color=DIP, alpha=0.08)]
+    parts += [_vline(d, backend, PEAK, "dashed") for d in lay["peaks"]]
+    parts += [_vline(d, backend, DIP, "dotted") for d in lay["dips"]]
+    texts = [_text_el(t, backend) for t in lay["texts"]]
+    n_marks = len(lay["peaks"]) + len(lay["dips"]) + 1  # the λ labels and the MWD label go under the curves
+    parts += texts[:n_marks] + _families(lay["families"], backend, x_dim, y_dim)
+    if lay["rec"]:
+        rx, ry, label = lay["rec"]
+        parts.append(_vline(rx, backend, ACCENT, "solid", 3, 0.5))
+        parts.append(hv.Scatter([(rx, ry)], x_dim, y_dim, label=label).opts(
+            **_opts(backend, dict(color=ACCENT, marker="*"), bokeh=dict(size=22), mpl=dict(s=300))))
+    if lay["current"] is not None:
+        parts.append(_vline(lay["current"], backend, "black", "dashdot", 1.5, 0.6))
+    parts += texts[n_marks:]
+    return hv.Overlay(parts).opts(**_frame_opts(backend, lay["title"], framewise, x=x_dim, y=y_dim,
+                                                legend_position="right", ylim=lay["y_range"]))
+
+
+def sweep_layout(sweep, system="si") -> dict:
+    """What the parameter-sweep plot shows (a sweep that is not a placement sweep): curves, title, axes."""
+    from dashboard.state import QUANTITIES
+
+    fu = U.label("force", system)
+    out = {"title": "DETF versus a parameter", "x_label": "value", "y_label": _label("DETF", fu)}
+    if sweep is None:
+        return {**out, "hint": "Press Run (or Sweep) to sweep a parameter"}
+    text, dim, _ = QUANTITIES[sweep.key]
+    return {**out, "title": f"DETF versus {text.lower()}", "x_label": _label(text, U.label(dim, system)),
+            "families": families(sweep.table, sweep, system, U.factor(dim, system), U.factor("force", system))}
+
+
 def sweep_curve(sweep, system="si", backend="bokeh", framewise=True):
     """DETF versus any swept parameter, one curve per value of an optional second parameter."""
     from dashboard.state import QUANTITIES
 
     fu = U.label("force", system)
     y_dim = hv.Dimension("detf", label="DETF", unit=fu)
-    if sweep is None:
-        return placeholder("Press Run (or Sweep) to sweep a parameter", backend, "value", y_dim,
-                           "DETF versus a parameter")
-    if sweep.key == "oscillator.distance_from_bit":
+    if sweep is not None and sweep.key == "oscillator.distance_from_bit":
         return placement(sweep, system, backend, framewise)
+    lay = sweep_layout(sweep, system)
+    if "hint" in lay:
+        return _hint_plot(lay, backend, "value", y_dim)
     text, dim, _ = QUANTITIES[sweep.key]
     x_dim = hv.Dimension("value", label=text, unit=U.label(dim, system) or None)
     parts = [hv.HLine(0).opts(**_line(backend, GREY, "dotted", 1))]
-    parts += _families(sweep.table, sweep, system, backend, x_dim, y_dim, U.factor(dim, system),
-                       U.factor("force", system))
+    parts += _families(lay["families"], backend, x_dim, y_dim)
     # Legend outside the axes: inside, it hid the last point (22 Hz) of a frequency sweep.
-    return hv.Overlay(parts).opts(**_frame_opts(backend, f"DETF versus {text.lower()}", framewise, x=x_dim,
+    return hv.Overlay(parts).opts(**_frame_opts(backend, lay["title"], framewise, x=x_dim,
                                                 y=y_dim, legend_position="right"))
 
 

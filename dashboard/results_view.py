@@ -1,13 +1,15 @@
-"""Result panels: WOB comparison, DETF vs placement, DETF vs another parameter, static profile — each a
-DynamicMap fed by a Pipe (the figure is updated in place, not rebuilt), with an export bar."""
+"""Result panels: WOB comparison, DETF vs placement, DETF vs another parameter, static profile, each with an
+export bar. The first three are native Bokeh figures (dashboard/figures.py) whose data is replaced in place;
+they draw a run's results as they arrive (the runner's `partial`: the WOB comparison first, then each sweep
+point), and the session's results when it ends. The static profile is a DynamicMap fed by a Pipe."""
 from __future__ import annotations
 
 import holoviews as hv
 import panel as pn
 
-from dashboard import plots, wording
+from dashboard import figures, plots, wording
 from dashboard import units as U
-from dashboard.common import ExportBar, Live, framewise
+from dashboard.common import ExportBar, framewise
 
 
 class _Live:
@@ -21,36 +23,58 @@ class _Live:
         self.pipe.send(payload)
 
 
+class _Drawn:
+    """A native figure and the pane that shows it; `draw(key, layout)` redraws only when `key` (what the layout
+    is made of, by identity) changed since the last draw."""
+
+    def __init__(self, fig, height):
+        self.fig = fig
+        self.pane = pn.pane.Bokeh(fig.fig, sizing_mode="stretch_width", height=height + 20)
+        self._key = None
+
+    def draw(self, key, make_layout) -> None:
+        if self._key is not None and all(a is b or (isinstance(a, (str, float)) and a == b)
+                                         for a, b in zip(key, self._key)):
+            return  # the same results (by identity), units and marker: nothing to send
+        self._key = key
+        self.fig.show(make_layout())
+
+
+def _partial(runner, name):
+    """The result `name` of the run in progress so far (None if it has none yet, or without a runner)."""
+    return None if runner is None else runner.partial.get(name)
+
+
 class ResultsView(pn.viewable.Viewer):
     """WOB time series with and without the tool, and DETF versus placement with the recommendation."""
 
-    def __init__(self, session, **params):
+    def __init__(self, session, runner=None, **params):
         super().__init__(**params)
-        self.session = session
-        self.wob = Live(lambda d: plots.wob_series(d["detf"], d["system"], transient=d["transient"]), self._wob(),
-                        340)
-        self.place = Live(lambda d: plots.placement(d["sweep"], d["system"], current=d["current"]), self._place(),
-                          340)
+        self.session, self.runner = session, runner
+        self.wob = _Drawn(figures.WobFigure(), 340)
+        self.place = _Drawn(figures.CurveFigure(), 340)
         self.summary = pn.pane.Markdown(self._summary(), sizing_mode="stretch_width", margin=(0, 10))
+        self._refresh()
         session.param.watch(self._refresh, ["detf", "placement", "units", "case"])
+        if runner is not None:
+            runner.param.watch(self._refresh, ["partial"])
 
-    def _wob(self):
+    def _shown(self):
+        """(detf, its case, placement sweep) on screen: the running run's so far, else the session's."""
         s = self.session
-        transient = s.result_cases["detf"].numerics.transient if "detf" in s.result_cases else None
-        return {"detf": s.detf, "system": s.units, "transient": transient}
-
-    def _place(self):
-        s = self.session
-        return {"sweep": s.placement, "system": s.units, "current": s.case.oscillator.distance_from_bit}
+        d = _partial(self.runner, "detf")
+        if d is not None:
+            return d, self.runner.partial["case"], _partial(self.runner, "placement") or s.placement
+        return s.detf, s.result_cases.get("detf"), _partial(self.runner, "placement") or s.placement
 
     def _summary(self) -> str:
         s, system = self.session, self.session.units
-        lu, fu = U.label("length", system), U.label("force", system)
+        detf, detf_case, placement = self._shown()
         lines = []
-        if s.detf is not None:
-            lines.append(wording.detf_line(s.detf, s.result_cases["detf"], system))
-        if s.placement is not None and s.placement.recommendation:
-            head, text = wording.recommendation(s.placement.recommendation, system, s.placement)
+        if detf is not None:
+            lines.append(wording.detf_line(detf, detf_case, system))
+        if placement is not None and placement.recommendation:
+            head, text = wording.recommendation(placement.recommendation, system, placement)
             lines.append(f"**{head}.** {text}")
         if any(s.is_stale(n) for n in ("detf", "placement")):
             lines.append("*The inputs changed since this run: press Run to update.*")
@@ -59,15 +83,14 @@ class ResultsView(pn.viewable.Viewer):
 
     def _refresh(self, *events):
         s = self.session
-        names = {e.name for e in events}
-        if names & {"detf", "units"}:
-            self.wob.send(self._wob())
-        place = self._place()
-        # An edit (a new case) changes this plot only through the 'current' marker, and only once there is a
-        # sweep to mark.
-        if names & {"placement", "units"} or (s.placement is not None and place["current"] != self.place._payload["current"]):
-            self.place.send(place)
-        self.summary.object = self._summary()
+        detf, detf_case, placement = self._shown()
+        transient = detf_case.numerics.transient if detf_case is not None else None
+        with pn.io.hold():  # one message for the figures and the summary
+            self.wob.draw((detf, s.units), lambda: plots.wob_layout(detf, s.units, transient))
+            # An edit (a new case) changes this plot only through the 'current' marker.
+            current = s.case.oscillator.distance_from_bit if placement is not None else None
+            self.place.draw((placement, s.units, current), lambda: plots.placement_layout(placement, s.units, current))
+            self.summary.object = self._summary()
 
     def __panel__(self):
         return pn.Column(
@@ -85,14 +108,24 @@ class SweepView(pn.viewable.Viewer):
     """DETF versus a chosen parameter (frequency, force, stiffness, friction, ROP, WOB or placement), with an
     optional family of curves for a second parameter."""
 
-    def __init__(self, session, settings, sweep_button, **params):
+    def __init__(self, session, settings, sweep_button, runner=None, **params):
         super().__init__(**params)
-        self.session, self.settings, self.sweep_button = session, settings, sweep_button
-        self.live = Live(lambda d: plots.sweep_curve(d["sweep"], d["system"]), self._payload(), 400)
-        session.param.watch(lambda *e: self.live.send(self._payload()), ["sweep", "units"])
+        self.session, self.settings, self.sweep_button, self.runner = session, settings, sweep_button, runner
+        self.live = _Drawn(figures.CurveFigure(400), 400)
+        self._refresh()
+        session.param.watch(self._refresh, ["sweep", "units"])
+        if runner is not None:
+            runner.param.watch(self._refresh, ["partial"])
 
-    def _payload(self):
-        return {"sweep": self.session.sweep, "system": self.session.units}
+    def _refresh(self, *events):
+        sweep, system = _partial(self.runner, "sweep") or self.session.sweep, self.session.units
+
+        def layout():
+            if sweep is not None and sweep.key == "oscillator.distance_from_bit":
+                return plots.placement_layout(sweep, system)
+            return plots.sweep_layout(sweep, system)
+        with pn.io.hold():
+            self.live.draw((sweep, system), layout)
 
     def __panel__(self):
         return pn.Row(

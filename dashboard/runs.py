@@ -181,7 +181,7 @@ def numbers_only(case: Case) -> Case:
 
 
 def run_detf(case: Case, progress=None, cancel=None) -> study.Detf:
-    """DETF at the case's placement (cached); progress(done, total) in runs."""
+    """DETF at the case's placement (cached); progress(done, total) in simulated seconds (estimated)."""
     case = numbers_only(case)
     k = detf_key(case)
     hit = RESULTS.get(k)
@@ -191,12 +191,12 @@ def run_detf(case: Case, progress=None, cancel=None) -> study.Detf:
     base = BASELINES.get(bk)
     if base is not None and base.friction is None:
         base = None  # a sweep's baseline: rerun it recording the friction means (the gain view needs them)
-    runs = 1 if base is not None else 2
+    seconds = (1 if base is not None else 2) * study.expected_duration(case)
 
     def frac(f):
         # study.detf reports the fraction of the runs it makes (1 with a baseline given, else 2).
         if progress is not None:
-            progress(f * runs, runs)
+            progress(f * seconds, seconds)
 
     d = study.detf(case, baseline=base, progress=frac, cancel=cancel, diagnostics=True)
     BASELINES[bk] = d.baseline
@@ -206,20 +206,17 @@ def run_detf(case: Case, progress=None, cancel=None) -> study.Detf:
 
 def run_sweep(case: Case, key: str, values, series=None, progress=None, cancel=None, workers: int = 1,
               on_result=None) -> study.Sweep:
-    """A DETF sweep (cached); progress(done, total) as simulated time advances; on_result(row) as each
+    """A DETF sweep (cached); progress(done, total) in simulated seconds; on_result(row) as each
     point is ready (study.sweep's streaming rows, for a curve that fills in)."""
     case = numbers_only(case)
     k = sweep_key(case, key, values, series)
     hit = RESULTS.get(k)
     if hit is not None:
         return hit
-    # study.sweep reports simulated seconds (done, expected total); the bar shows them as a fraction of the
-    # job's runs, so it advances with the simulated time, not by whole runs.
-    runs = len(values) * (1 if series is None else len(series[1])) + 1
+    # study.sweep reports simulated seconds (done, expected total): the bar advances with the simulated time.
     result = study.sweep(case, key, values, series=series, workers=workers, cancel=cancel, baselines=BASELINES,
                          on_result=on_result,
-                         progress=None if progress is None else
-                         (lambda done, total, msg: progress(runs * done / max(total, 1e-9), runs)))
+                         progress=None if progress is None else (lambda done, total, msg: progress(done, total)))
     RESULTS.put(k, result)
     return result
 
@@ -227,29 +224,49 @@ def run_sweep(case: Case, key: str, values, series=None, progress=None, cancel=N
 @dataclass
 class Job:
     """One step of a run: `label` for the progress text, `compute(progress, cancel)` -> result, stored in the
-    session as `result_name`. `runs` estimates the engine runs it needs (for the overall progress bar)."""
+    session as `result_name`. `runs` estimates the engine runs it needs, `seconds` their simulated seconds (the
+    overall progress bar's share of the job)."""
 
     label: str
     result_name: str
     compute: Callable
     runs: float
     parallel: bool = False  # compute(progress, cancel, workers=n) can use n threads
+    # partial(rows) -> the result to show while the job runs, from the rows finished so far; the job's
+    # compute then takes on_result=callback(row) too (a sweep's points as they finish).
+    partial: Callable | None = None
+    seconds: float = 0.0
 
 
 def detf_job(case: Case) -> Job:
     cached = detf_key(case) in RESULTS
     runs = 0 if cached else (1 if study.baseline_key(case) in BASELINES else 2)
     return Job("WOB with and without the tool", "detf",
-               lambda progress, cancel: run_detf(case, progress, cancel), runs)
+               lambda progress, cancel: run_detf(case, progress, cancel), runs,
+               seconds=runs * study.expected_duration(case))
+
+
+def partial_sweep(case: Case, key: str, values, series, overlay=None):
+    """rows -> the sweep finished so far (its table; no recommendation yet), for a curve that fills in.
+    A placement sweep's quarter-wave lines are known before it runs: they show from the first point."""
+    import pandas as pd
+
+    if overlay is None and key == "oscillator.distance_from_bit":
+        overlay = study.quarter_wave_lines(case, max(values))
+    return lambda rows: study.Sweep(key=key, values=tuple(values), series_key=None if series is None else series[0],
+                                    table=pd.DataFrame(rows), overlay=overlay)
 
 
 def sweep_job(case: Case, spec: dict, result_name: str, label: str) -> Job:
     key, values, series = spec["key"], spec["values"], spec["series"]
     cached = sweep_key(case, key, values, series) in RESULTS
     n = len(values) * (1 if series is None else len(series[1]))
+    runs = 0 if cached else n + 1
     return Job(label, result_name,
-               lambda progress, cancel, workers=1: run_sweep(case, key, values, series, progress, cancel, workers),
-               0 if cached else n + 1, parallel=True)
+               lambda progress, cancel, workers=1, on_result=None: run_sweep(case, key, values, series, progress,
+                                                                             cancel, workers, on_result),
+               runs, parallel=True, partial=partial_sweep(case, key, values, series),
+               seconds=runs * study.expected_duration(case))
 
 
 class Runner(param.Parameterized):
@@ -262,6 +279,9 @@ class Runner(param.Parameterized):
     running = param.Boolean(default=False, doc="A run is in progress.")
     progress = param.Integer(default=0, bounds=(0, 100), doc="Overall progress of the run, percent.")
     status = param.String(default="Ready: press Run.", doc="What the runner is doing, for the user.")
+    partial = param.Dict(default={}, doc="The running run's results so far, to draw before it ends: its finished "
+                                         "jobs' results and the unfinished sweep's points by result name, and "
+                                         "'case', the case it runs. Empty when no run goes on.")
 
     def __init__(self, session, **params):
         import panel as pn
@@ -271,7 +291,7 @@ class Runner(param.Parameterized):
         self._doc = pn.state.curdoc  # the session's document when built by a server, else None
         self._cancel = threading.Event()
         self._thread: threading.Thread | None = None
-        self._last_post = 0.0
+        self._last_post = self._last_partial = 0.0
         self._closed = False
         self.queue = QUEUE
         if self._doc is not None:
@@ -362,7 +382,7 @@ class Runner(param.Parameterized):
         """Run the jobs in order, keeping their results staged: a run's results are published together
         when its last job ends (one update of the session), so a cancel or an error drops them all and the
         previous results stay intact as a set. (Finished jobs are still cached: a re-run is quick.)"""
-        total = max(1.0, sum(j.runs for j in jobs))
+        total = max(1e-9, sum(j.seconds for j in jobs))
         done_before = 0.0
         case = self.session.case
         staged = {}
@@ -389,17 +409,27 @@ class Runner(param.Parameterized):
             prefix = f"{job.label}" + (f" (step {i + 1}/{len(jobs)})" if len(jobs) > 1 else "")
 
             def progress(done, n, job=job, prefix=prefix, before=done_before):
+                # done, n: simulated seconds of this job so far and expected; the bar's share of it is
+                # job.seconds of the run's total.
                 if cancel.is_set():
                     return
-                frac = min(1.0, (before + min(done, job.runs)) / total)
-                text = f"{prefix}: run {int(round(done))}/{int(n)}"
+                frac = min(1.0, (before + job.seconds * min(1.0, done / max(n, 1e-9))) / total)
+                text = f"{prefix}: {done:.0f} of ~{n:.0f} simulated s"
                 self._post(lambda: self._progress(cancel, int(100 * frac), text), throttle=True)
 
             self._post(lambda prefix=prefix: self._progress(cancel, None, f"{prefix}…"))
+            kwargs = {"workers": workers} if job.parallel else {}
+            if job.partial is not None:
+                rows = []
+
+                def on_result(row, job=job, rows=rows):
+                    rows.append(row)
+                    self._post_partial(cancel, staged, case, job, rows, throttle=True)
+                kwargs["on_result"] = on_result
             try:
                 if cancel.is_set():
                     raise study.Cancelled()
-                result = job.compute(progress, cancel, workers) if job.parallel else job.compute(progress, cancel)
+                result = job.compute(progress, cancel, **kwargs)
             except study.Cancelled:
                 self._finish("warning", "Run cancelled: previous results kept.")
                 return
@@ -411,11 +441,32 @@ class Runner(param.Parameterized):
                 self._finish("danger", f"Run failed ({job.label}): unexpected {type(exc).__name__}: {exc}. "
                                        "Previous results kept.")
                 return
-            done_before += job.runs
+            done_before += job.seconds
             staged[job.result_name] = result
+            if i + 1 < len(jobs):
+                self._post_partial(cancel, staged, case)  # this job's result on screen while the next runs
         elapsed = time.perf_counter() - t0
         self._finish("success", f"Done in {elapsed:.1f} s" + (" (from cache)" if cached else "") + ".",
                      results=staged, case=case)
+
+    PARTIAL_INTERVAL_S = 0.3  # a streaming sweep redraws at most this often (the last points come with its end)
+
+    def _post_partial(self, cancel, staged, case, job=None, rows=None, throttle=False) -> None:
+        """Show the finished jobs' results and, with `job`, its `rows` so far (throttled: at most one redraw
+        per PARTIAL_INTERVAL_S, so streaming does not itself hold up the event loop)."""
+        if throttle:
+            now = time.monotonic()
+            if now - self._last_partial < self.PARTIAL_INTERVAL_S:
+                return
+            self._last_partial = now
+        shown = dict(staged, case=case)
+        if job is not None:
+            shown[job.result_name] = job.partial(list(rows))
+
+        def apply():
+            if not (cancel.is_set() or not self.running):
+                self.partial = shown
+        self._post(apply)
 
     def _progress(self, cancel: threading.Event, value, text) -> None:
         if cancel.is_set() or not self.running:
@@ -424,9 +475,16 @@ class Runner(param.Parameterized):
 
     def _finish(self, kind: str, text: str, results=None, case=None) -> None:
         def apply():
-            if results:
-                self.session.set_results(results, case)
-            self.param.update(running=False, status=text, progress=100 if kind == "success" else 0)
+            import panel as pn
+
+            with pn.io.hold():  # the new results, the bar and the status in one message
+                if results:
+                    with param.parameterized.discard_events(self):
+                        self.partial = {}  # the views redraw once, from the session's new results
+                    self.session.set_results(results, case)
+                else:
+                    self.partial = {}  # back to the previous results
+                self.param.update(running=False, status=text, progress=100 if kind == "success" else 0)
             if kind != "success":
                 self.session.notify(kind, text)
         self._post(apply)

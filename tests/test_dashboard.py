@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 import threading
 import time
 import xml.etree.ElementTree as ET
@@ -142,9 +143,10 @@ def test_run_produces_all_four_plot_families(ran_app):
     place = plots.placement(s.placement, "field")
     assert any(type(el).__name__ == "ErrorBars" for el in place)
     assert any(type(el).__name__ == "VLine" for el in place)
-    # The live plots received the results: the DynamicMap's current frame is the WOB overlay.
-    frame = ran_app.results.wob.dmap[()]
-    assert any(getattr(el, "label", "") == "with tool" for el in frame)
+    # The live plots received the results: the page's WOB figure holds the tool's series (decimated, in kN).
+    shown = ran_app.results.wob.fig.tool.data["y"]
+    assert max(shown) == pytest.approx(s.detf.tool.wob.max() / 1e3)
+    assert len(ran_app.results.place.fig.points.data["x"]) == 4
 
 
 def test_rerun_of_an_unchanged_case_is_served_from_the_cache(ran_app):
@@ -169,7 +171,8 @@ def test_background_run_reports_progress_and_finishes(app):
     assert not app.runner.running and app.runner.progress == 100
     assert app.session.placement is not None
     assert any(0 < p < 100 for p in seen), seen
-    assert any(": run " in t for t in texts), texts  # intermediate "…: run 2/5" progress text was shown
+    # Intermediate progress in simulated seconds ("…: 12 of ~40 simulated s") was shown.
+    assert any(re.search(r": \d+ of ~\d+ simulated s", t) for t in texts), texts
     assert app.runner.status.startswith("Done in"), app.runner.status
 
 
