@@ -85,12 +85,12 @@ class ResultsView(pn.viewable.Viewer):
         s = self.session
         detf, detf_case, placement = self._shown()
         transient = detf_case.numerics.transient if detf_case is not None else None
-        with pn.io.hold():  # one message for the figures and the summary
-            self.wob.draw((detf, s.units), lambda: plots.wob_layout(detf, s.units, transient))
-            # An edit (a new case) changes this plot only through the 'current' marker.
-            current = s.case.oscillator.distance_from_bit if placement is not None else None
-            self.place.draw((placement, s.units, current), lambda: plots.placement_layout(placement, s.units, current))
-            self.summary.object = self._summary()
+        # No pn.io.hold here: from a callback a run thread posted, it lost whole updates of a second session.
+        self.wob.draw((detf, s.units), lambda: plots.wob_layout(detf, s.units, transient))
+        # An edit (a new case) changes this plot only through the 'current' marker.
+        current = s.case.oscillator.distance_from_bit if placement is not None else None
+        self.place.draw((placement, s.units, current), lambda: plots.placement_layout(placement, s.units, current))
+        self.summary.object = self._summary()
 
     def __panel__(self):
         return pn.Column(
@@ -124,8 +124,7 @@ class SweepView(pn.viewable.Viewer):
             if sweep is not None and sweep.key == "oscillator.distance_from_bit":
                 return plots.placement_layout(sweep, system)
             return plots.sweep_layout(sweep, system)
-        with pn.io.hold():
-            self.live.draw((sweep, system), layout)
+        self.live.draw((sweep, system), layout)
 
     def __panel__(self):
         return pn.Row(

@@ -475,16 +475,13 @@ class Runner(param.Parameterized):
 
     def _finish(self, kind: str, text: str, results=None, case=None) -> None:
         def apply():
-            import panel as pn
-
-            with pn.io.hold():  # the new results, the bar and the status in one message
-                if results:
-                    with param.parameterized.discard_events(self):
-                        self.partial = {}  # the views redraw once, from the session's new results
-                    self.session.set_results(results, case)
-                else:
-                    self.partial = {}  # back to the previous results
-                self.param.update(running=False, status=text, progress=100 if kind == "success" else 0)
+            if results:
+                with param.parameterized.discard_events(self):
+                    self.partial = {}  # the views redraw once, from the session's new results
+                self.session.set_results(results, case)
+            else:
+                self.partial = {}  # back to the previous results
+            self.param.update(running=False, status=text, progress=100 if kind == "success" else 0)
             if kind != "success":
                 self.session.notify(kind, text)
         self._post(apply)
