@@ -208,17 +208,18 @@ def test_run_shows_results_and_exports_download(page, server_url, shots):
     assert page.detf_errors == []
 
 
-@pytest.mark.xfail(strict=False, reason="open (issue 11 items 4 and 9): while two sessions run, the other session's "
-                   "widget round trip was measured at about 5 s against 0.6 s idle on a quiet 2-core machine; the "
-                   "event loop is held up somewhere during runs and this is not yet found")
 def test_two_sessions_run_at_once(browser, server_url, shots):
-    """Two browser sessions run different studies at the same time; the second responds while the first is
-    running, and both finish."""
+    """Two browser sessions run different studies at the same time; the second's widget round trips stay
+    short while the runs are in flight, and both finish.
+
+    The bound is generous for a loaded 2-core machine (2 s, or twice the idle round trip) and still far below
+    what a session saw when a run's results were published by rebuilding its HoloViews plots on the shared
+    event loop: about 5 s on a quiet machine, 13 s on a loaded one."""
     pages = []
     for freq in (17, 19):
         context = browser.new_context(viewport={"width": 1400, "height": 900})
         p = open_app(context.new_page(), server_url)
-        quick_settings(p, frequency=freq, duration=8)  # long enough to overlap once Numba is warm
+        quick_settings(p, frequency=freq, duration=30)  # runs of some seconds: round trips overlap them
         pages.append(p)
     a, b = pages
     idle = round_trip(b, 3)  # b's tab built (tabs are built on first visit) and its idle round trip known
@@ -226,10 +227,12 @@ def test_two_sessions_run_at_once(browser, server_url, shots):
     a.get_by_text(re.compile(r"\(step \d/3\)")).first.wait_for(timeout=30_000)  # a's run has started
     b.get_by_role("button", name="Run", exact=True).click()
     t0 = time.time()
-    # While runs are in flight, b's session answers a widget edit promptly (the event loop is not blocked
-    # by the solver threads). Measured, not raced: whichever run ends first, the round trip must be short.
-    busy = round_trip(b)
-    assert busy < max(5.0, 3 * idle), (busy, idle)
+    # While runs are in flight, b's session answers widget edits promptly: the event loop is not held by the
+    # solver threads nor by a run's results arriving. Measured until the first run ends (at least once).
+    busy = [round_trip(b)]
+    while len(busy) < 8 and not any(p.get_by_text("Done in").count() for p in pages):
+        busy.append(round_trip(b, 4 + len(busy)))
+    assert max(busy) < max(2.0, 2 * idle), (busy, idle)
     for p in pages:
         p.get_by_text("Done in").wait_for(timeout=RUN_TIMEOUT)
     shots(a, "07_session_a")
