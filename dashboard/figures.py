@@ -86,7 +86,8 @@ class WobFigure(_Figure):
 
     def __init__(self):
         super().__init__()
-        self.base, self.tool = ColumnDataSource({"x": [], "y": []}), ColumnDataSource({"x": [], "y": []})
+        self.base = ColumnDataSource({"x": [], "y": []})
+        self.tool = ColumnDataSource({"x": [], "y": []}, name="detf-wob-tool")
         base = self.fig.line("x", "y", source=self.base, line_color=BASE, line_width=1.2)
         tool = self.fig.line("x", "y", source=self.tool, line_color=TOOL, line_width=1.2, line_alpha=0.85)
         self.legend.items = [LegendItem(label="without tool", renderers=[base]),
@@ -112,14 +113,15 @@ class CurveFigure(_Figure):
     """DETF curves with error bars against a swept parameter; for a placement layout also the MWD zone, the
     ¼λ / ½λ lines, the recommended point and the current placement."""
 
-    def __init__(self, height=HEIGHT):
+    def __init__(self, name: str, height=HEIGHT):
         super().__init__(height)
         self.zone.update(fill_color=DIP, fill_alpha=0.08)
         self.bars = ColumnDataSource({"x0": [], "y0": [], "x1": [], "y1": [], "color": []})
         self.fig.segment("x0", "y0", "x1", "y1", source=self.bars, line_color="color", line_width=1.5)
         self.curves = ColumnDataSource({"xs": [], "ys": [], "color": []})
         self.fig.multi_line("xs", "ys", source=self.curves, line_color="color", line_width=2.5)
-        self.points = ColumnDataSource({"x": [], "y": [], "e": [], "color": [], "label": []})
+        # Named, so a browser test can count the points on screen (detf-placement-points, detf-sweep-points).
+        self.points = ColumnDataSource({"x": [], "y": [], "e": [], "color": [], "label": []}, name=f"detf-{name}-points")
         pts = self.fig.scatter("x", "y", source=self.points, color="color", size=7)
         self.fig.add_tools(HoverTool(renderers=[pts], tooltips=[("x", "@x{0.[00]}"), ("DETF", "@y{0.00} ± @e{0.00}"),
                                                                 ("curve", "@label")]))

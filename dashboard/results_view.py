@@ -52,7 +52,7 @@ class ResultsView(pn.viewable.Viewer):
         super().__init__(**params)
         self.session, self.runner = session, runner
         self.wob = _Drawn(figures.WobFigure(), 340)
-        self.place = _Drawn(figures.CurveFigure(), 340)
+        self.place = _Drawn(figures.CurveFigure("placement"), 340)
         self.summary = pn.pane.Markdown(self._summary(), sizing_mode="stretch_width", margin=(0, 10))
         self._refresh()
         session.param.watch(self._refresh, ["detf", "placement", "units", "case"])
@@ -111,7 +111,7 @@ class SweepView(pn.viewable.Viewer):
     def __init__(self, session, settings, sweep_button, runner=None, **params):
         super().__init__(**params)
         self.session, self.settings, self.sweep_button, self.runner = session, settings, sweep_button, runner
-        self.live = _Drawn(figures.CurveFigure(400), 400)
+        self.live = _Drawn(figures.CurveFigure("sweep", 400), 400)
         self._refresh()
         session.param.watch(self._refresh, ["sweep", "units"])
         if runner is not None:

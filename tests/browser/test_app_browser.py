@@ -243,6 +243,45 @@ def test_two_sessions_run_at_once(browser, server_url, shots):
     assert time.time() - t0 < RUN_TIMEOUT / 1000
 
 
+SAMPLER = """() => {
+    // Every 20 ms: points on the placement plot, samples on the WOB plot, and whether a run goes on (Run is
+    // disabled while it does), read from the page's Bokeh models.
+    const doc = Bokeh.documents[0];
+    const models = [...(doc._all_models ? doc._all_models.values() : doc.all_models)];
+    const run = models.find(m => m.label === "Run");
+    const pts = doc.get_model_by_name("detf-placement-points"), wob = doc.get_model_by_name("detf-wob-tool");
+    window.__detf_samples = [];
+    window.__detf_sampler = setInterval(() => window.__detf_samples.push(
+        [pts.data.x.length, wob.data.x.length, run.disabled]), 20);
+}"""
+
+
+def test_run_streams_the_wob_comparison_first_then_each_placement_point(page, server_url):
+    """A Run draws its results as they finish: while it goes on the WOB comparison is on screen first, then the
+    placement curve fills in (some but not all of its 16 points shown at some moment), and at the end all 16.
+    Read from the page's own Bokeh models, sampled every 20 ms; no clock is asserted. (The accuracy-controlled
+    runs of the study case end at different times, so the points arrive over a second or more; before the
+    results streamed, the plots stayed as they were until the whole Run ended.)"""
+    open_app(page, server_url)
+    tab(page, "Oscillator & operation")
+    set_number(page, "detf-frequency", 16.5)  # a case no other test runs: not a cache hit
+    tab(page, "Results")
+    page.evaluate(SAMPLER)
+    page.get_by_role("button", name="Run", exact=True).click()
+    page.get_by_text("Done in").wait_for(timeout=RUN_TIMEOUT)
+    page.wait_for_timeout(500)
+    samples = page.evaluate("() => { clearInterval(window.__detf_sampler); return window.__detf_samples; }")
+    running = [(n, w) for n, w, busy in samples if busy]
+    assert running, "no sample while the run went on"
+    assert samples[-1][0] == 16, samples[-1]  # the whole curve at the end
+    partial = [n for n, w in running if 0 < n < 16]
+    assert partial, f"the placement curve never showed some but not all points while running: {sorted(set(running))}"
+    # The WOB comparison was on screen before the first placement point.
+    assert all(w > 0 for n, w in running if n > 0), sorted(set(running))
+    assert any(w > 0 and n == 0 for n, w in running), sorted(set(running))
+    assert page.detf_errors == []
+
+
 def _colourful_fraction(locator, spread: int = 12) -> float:
     """Share of a pane's screenshot pixels that are coloured (max − min channel > spread; greys have 0): a
     placeholder (white, grey hint, black axes) has almost none; a filled heat map or a pale band has many."""
