@@ -121,7 +121,8 @@ class CurveFigure(_Figure):
         self.curves = ColumnDataSource({"xs": [], "ys": [], "color": []})
         self.fig.multi_line("xs", "ys", source=self.curves, line_color="color", line_width=2.5)
         # Named, so a browser test can count the points on screen (detf-placement-points, detf-sweep-points).
-        self.points = ColumnDataSource({"x": [], "y": [], "e": [], "color": [], "label": []}, name=f"detf-{name}-points")
+        self.points = ColumnDataSource({"x": [], "y": [], "e": [], "color": [], "label": []},
+                                       name=f"detf-{name}-points")
         pts = self.fig.scatter("x", "y", source=self.points, color="color", size=7)
         self.fig.add_tools(HoverTool(renderers=[pts], tooltips=[("x", "@x{0.[00]}"), ("DETF", "@y{0.00} ± @e{0.00}"),
                                                                 ("curve", "@label")]))
@@ -155,7 +156,7 @@ class CurveFigure(_Figure):
         self.bars.data = {**_columns(("x0", "y0", "x1", "y1"), bars), "color": bar_color}
         if "mwd" in lay:  # a placement sweep
             y_range = lay["y_range"]
-            lines = (self.vlines(lay["peaks"], y_range, PEAK, "dashed") + self.vlines(lay["dips"], y_range, DIP, "dotted"))
+            lines = self.vlines(lay["peaks"], y_range, PEAK, "dashed") + self.vlines(lay["dips"], y_range, DIP, "dotted")
             rec = lay["rec"]
             self.star.data = ({"x": [rec[0]], "y": [rec[1]], "label": [rec[2]]} if rec else
                               {"x": [], "y": [], "label": []})

@@ -8,7 +8,6 @@ import holoviews as hv
 import panel as pn
 
 from dashboard import figures, plots, wording
-from dashboard import units as U
 from dashboard.common import ExportBar, framewise
 
 
