@@ -272,8 +272,8 @@ def sweep_job(case: Case, spec: dict, result_name: str, label: str) -> Job:
 class Runner(param.Parameterized):
     """Runs a list of jobs for one session in a background thread, with progress and cancel.
 
-    A run's results replace the session's previous ones together, when all its jobs are done; a cancel or an
-    error keeps the previous set (and resets the progress bar).
+    A run's results replace the session's previous ones together, when all its jobs are done (until then the
+    views draw `partial`); a cancel or an error keeps the previous set (and resets the progress bar).
     """
 
     running = param.Boolean(default=False, doc="A run is in progress.")
@@ -379,9 +379,10 @@ class Runner(param.Parameterized):
         return True
 
     def _work(self, jobs: list[Job], cancel: threading.Event) -> None:
-        """Run the jobs in order, keeping their results staged: a run's results are published together
-        when its last job ends (one update of the session), so a cancel or an error drops them all and the
-        previous results stay intact as a set. (Finished jobs are still cached: a re-run is quick.)"""
+        """Run the jobs in order, keeping their results staged: they are shown as they come (`partial`),
+        and go into the session together when the last job ends (one update of the session), so a cancel or
+        an error drops them all and the previous results come back intact as a set. (Finished jobs are still
+        cached: a re-run is quick.)"""
         total = max(1e-9, sum(j.seconds for j in jobs))
         done_before = 0.0
         case = self.session.case

@@ -165,7 +165,7 @@ def test_closed_tab_stops_its_runs(browser, server_url, server):
     page = open_app(context.new_page(), server_url)
     quick_settings(page, duration=600)
     page.get_by_role("button", name="Run", exact=True).click()
-    page.get_by_text(": run ").first.wait_for(timeout=60_000)
+    page.get_by_text("simulated s").first.wait_for(timeout=60_000)  # "…: 3 of ~1200 simulated s"
     c0 = server.cpu_seconds()
     time.sleep(1.0)
     assert server.cpu_seconds() - c0 > 0.5  # it was computing
