@@ -178,7 +178,10 @@ def test_closed_tab_stops_its_runs(browser, server_url, server):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=False, reason="open (issue 11 item 4): with eight sessions running, the ninth page took "
-                   "more than 3x its idle load time on a quiet 2-core machine; the event loop is held up during runs")
+                   "19-23 s against 3.5-4.7 s idle (load average 7-11 on the 2-core machine, other suites running, "
+                   "after the result plots were made cheap to update); py-spy dumps of the server during the load "
+                   "showed ordinary Panel work (the eight Run clicks, the ninth App, websocket writes), no one "
+                   "culprit; not yet found whether the rest is CPU contention or the loop")
 def test_eight_sessions_run_while_a_ninth_page_loads(browser, server_url, server):
     """Eight sessions run at once (queued on the compute slots), a ninth page loads within 3x its idle load
     time, every run completes, and 60 s after all close the server's memory is within 20 % of its start."""

@@ -32,7 +32,13 @@ LEGEND_JS = """() => {
   const out = [];
   for (const doc of Bokeh.documents) for (const m of doc.all_models) {
     if (m.constructor.__name__ !== "Legend" || !m.visible) continue;
-    for (const it of m.items) { const l = it.label; out.push(l && typeof l === "object" ? (l.value ?? "") : String(l)); }
+    for (const it of m.items) {
+      const l = it.label;
+      if (l && typeof l === "object" && l.field) {  // one entry per distinct value of the renderer's column
+        const col = it.renderers.length ? it.renderers[0].data_source.data[l.field] : [];
+        out.push(...new Set(Array.from(col ?? [])));
+      } else out.push(l && typeof l === "object" ? (l.value ?? "") : String(l));
+    }
   }
   return out;
 }"""
