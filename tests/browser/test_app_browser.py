@@ -208,17 +208,18 @@ def test_run_shows_results_and_exports_download(page, server_url, shots):
     assert page.detf_errors == []
 
 
-@pytest.mark.xfail(strict=False, reason="open (issue 11 items 4 and 9): while two sessions run, the other session's "
-                   "widget round trip was measured at about 5 s against 0.6 s idle on a quiet 2-core machine; the "
-                   "event loop is held up somewhere during runs and this is not yet found")
 def test_two_sessions_run_at_once(browser, server_url, shots):
-    """Two browser sessions run different studies at the same time; the second responds while the first is
-    running, and both finish."""
+    """Two browser sessions run different studies at the same time; the second's widget round trips stay
+    short while the runs are in flight, and both finish.
+
+    The bound is generous for a loaded 2-core machine (2 s, or twice the idle round trip) and still far below
+    what a session saw when a run's results were published by rebuilding its HoloViews plots on the shared
+    event loop: about 5 s on a quiet machine, 13 s on a loaded one."""
     pages = []
     for freq in (17, 19):
         context = browser.new_context(viewport={"width": 1400, "height": 900})
         p = open_app(context.new_page(), server_url)
-        quick_settings(p, frequency=freq, duration=8)  # long enough to overlap once Numba is warm
+        quick_settings(p, frequency=freq, duration=30)  # runs of some seconds: round trips overlap them
         pages.append(p)
     a, b = pages
     idle = round_trip(b, 3)  # b's tab built (tabs are built on first visit) and its idle round trip known
@@ -226,10 +227,12 @@ def test_two_sessions_run_at_once(browser, server_url, shots):
     a.get_by_text(re.compile(r"\(step \d/3\)")).first.wait_for(timeout=30_000)  # a's run has started
     b.get_by_role("button", name="Run", exact=True).click()
     t0 = time.time()
-    # While runs are in flight, b's session answers a widget edit promptly (the event loop is not blocked
-    # by the solver threads). Measured, not raced: whichever run ends first, the round trip must be short.
-    busy = round_trip(b)
-    assert busy < max(5.0, 3 * idle), (busy, idle)
+    # While runs are in flight, b's session answers widget edits promptly: the event loop is not held by the
+    # solver threads nor by a run's results arriving. Measured until the first run ends (at least once).
+    busy = [round_trip(b)]
+    while len(busy) < 8 and not any(p.get_by_text("Done in").count() for p in pages):
+        busy.append(round_trip(b, 4 + len(busy)))
+    assert max(busy) < max(2.0, 2 * idle), (busy, idle)
     for p in pages:
         p.get_by_text("Done in").wait_for(timeout=RUN_TIMEOUT)
     shots(a, "07_session_a")
@@ -238,6 +241,45 @@ def test_two_sessions_run_at_once(browser, server_url, shots):
         assert p.detf_errors == []
         p.context.close()
     assert time.time() - t0 < RUN_TIMEOUT / 1000
+
+
+SAMPLER = """() => {
+    // Every 20 ms: points on the placement plot, samples on the WOB plot, and whether a run goes on (Run is
+    // disabled while it does), read from the page's Bokeh models.
+    const doc = Bokeh.documents[0];
+    const models = [...(doc._all_models ? doc._all_models.values() : doc.all_models)];
+    const run = models.find(m => m.label === "Run");
+    const pts = doc.get_model_by_name("detf-placement-points"), wob = doc.get_model_by_name("detf-wob-tool");
+    window.__detf_samples = [];
+    window.__detf_sampler = setInterval(() => window.__detf_samples.push(
+        [pts.data.x.length, wob.data.x.length, run.disabled]), 20);
+}"""
+
+
+def test_run_streams_the_wob_comparison_first_then_each_placement_point(page, server_url):
+    """A Run draws its results as they finish: while it goes on the WOB comparison is on screen first, then the
+    placement curve fills in (some but not all of its 16 points shown at some moment), and at the end all 16.
+    Read from the page's own Bokeh models, sampled every 20 ms; no clock is asserted. (The accuracy-controlled
+    runs of the study case end at different times, so the points arrive over a second or more; before the
+    results streamed, the plots stayed as they were until the whole Run ended.)"""
+    open_app(page, server_url)
+    tab(page, "Oscillator & operation")
+    set_number(page, "detf-frequency", 16.5)  # a case no other test runs: not a cache hit
+    tab(page, "Results")
+    page.evaluate(SAMPLER)
+    page.get_by_role("button", name="Run", exact=True).click()
+    page.get_by_text("Done in").wait_for(timeout=RUN_TIMEOUT)
+    page.wait_for_timeout(500)
+    samples = page.evaluate("() => { clearInterval(window.__detf_sampler); return window.__detf_samples; }")
+    running = [(n, w) for n, w, busy in samples if busy]
+    assert running, "no sample while the run went on"
+    assert samples[-1][0] == 16, samples[-1]  # the whole curve at the end
+    partial = [n for n, w in running if 0 < n < 16]
+    assert partial, f"the placement curve never showed some but not all points while running: {sorted(set(running))}"
+    # The WOB comparison was on screen before the first placement point.
+    assert all(w > 0 for n, w in running if n > 0), sorted(set(running))
+    assert any(w > 0 and n == 0 for n, w in running), sorted(set(running))
+    assert page.detf_errors == []
 
 
 def _colourful_fraction(locator, spread: int = 12) -> float:
