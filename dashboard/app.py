@@ -87,15 +87,16 @@ class App(pn.viewable.Viewer):
             return None
 
     def run(self, blocking: bool = False) -> bool:
-        """DETF at the current placement, then the placement sweep, then the parameter sweep."""
+        """DETF at the current placement, then the placement and parameter sweeps (together)."""
         specs = self._specs()
         if specs is None:
             return False
         place, sweep = specs
         case = self.session.case
         label = QUANTITIES[sweep["key"]][0]
-        jobs = [runs.detf_job(case), runs.sweep_job(case, place, "placement", "Placement sweep"),
-                runs.sweep_job(case, sweep, "sweep", f"{label} sweep")]
+        # The WOB comparison first (a few seconds), then both sweeps through one pool of workers.
+        jobs = [runs.detf_job(case),
+                runs.sweeps_job(case, [("placement", place), ("sweep", sweep)], f"Placement sweep + {label} sweep")]
         if self.tabs is not None:
             self.tabs.active = RESULTS_TAB
         return self.runner.start(jobs, blocking=blocking)

@@ -208,23 +208,39 @@ def run_sweep(case: Case, key: str, values, series=None, progress=None, cancel=N
               on_result=None) -> study.Sweep:
     """A DETF sweep (cached); progress(done, total) in simulated seconds; on_result(row) as each
     point is ready (study.sweep's streaming rows, for a curve that fills in)."""
+    return run_sweeps(case, [("sweep", key, values, series)], progress, cancel, workers,
+                      None if on_result is None else (lambda _, row: on_result(row)))["sweep"]
+
+
+def run_sweeps(case: Case, specs, progress=None, cancel=None, workers: int = 1, on_result=None) -> dict:
+    """Several DETF sweeps, each cached, the ones not cached through ONE pool of workers (`study.sweeps`: the
+    shorter sweep does not leave a core idle while the longer finishes). specs: (name, key, values, series);
+    returns {name: Sweep}. progress(done, total) in simulated seconds; on_result(name, row) as points finish."""
     case = numbers_only(case)
-    k = sweep_key(case, key, values, series)
-    hit = RESULTS.get(k)
-    if hit is not None:
-        return hit
-    # study.sweep reports simulated seconds (done, expected total): the bar advances with the simulated time.
-    result = study.sweep(case, key, values, series=series, workers=workers, cancel=cancel, baselines=BASELINES,
-                         on_result=on_result,
-                         progress=None if progress is None else (lambda done, total, msg: progress(done, total)))
-    RESULTS.put(k, result)
-    return result
+    out, todo = {}, []
+    for name, key, values, series in specs:
+        hit = RESULTS.get(sweep_key(case, key, values, series))
+        if hit is not None:
+            out[name] = hit
+        else:
+            todo.append((name, key, values, series))
+    if todo:
+        # study.sweeps reports simulated seconds (done, expected total): the bar advances with simulated time.
+        done = study.sweeps(case, [(key, values, series) for _, key, values, series in todo], workers=workers,
+                            cancel=cancel, baselines=BASELINES,
+                            on_result=None if on_result is None else (lambda i, row: on_result(todo[i][0], row)),
+                            progress=None if progress is None else (lambda d, total, msg: progress(d, total)))
+        for (name, key, values, series), result in zip(todo, done):
+            RESULTS.put(sweep_key(case, key, values, series), result)
+            out[name] = result
+    return {name: out[name] for name, *_ in specs}
 
 
 @dataclass
 class Job:
     """One step of a run: `label` for the progress text, `compute(progress, cancel)` -> result, stored in the
-    session as `result_name`. `runs` estimates the engine runs it needs, `seconds` their simulated seconds (the
+    session as `result_name` (None: the result is a dict of them, {result_name: result}, and so is what
+    `partial` returns). `runs` estimates the engine runs it needs, `seconds` their simulated seconds (the
     overall progress bar's share of the job)."""
 
     label: str
@@ -267,6 +283,23 @@ def sweep_job(case: Case, spec: dict, result_name: str, label: str) -> Job:
                                                                              cancel, workers, on_result),
                runs, parallel=True, partial=partial_sweep(case, key, values, series),
                seconds=runs * study.expected_duration(case))
+
+
+def sweeps_job(case: Case, named_specs: list, label: str) -> Job:
+    """The sweeps of `named_specs` [(result_name, spec)] as one job, their runs through one pool of workers."""
+    specs = [(name, spec["key"], spec["values"], spec["series"]) for name, spec in named_specs]
+    runs = sum(0 if sweep_key(case, key, values, series) in RESULTS else
+               len(values) * (1 if series is None else len(series[1])) + 1 for _, key, values, series in specs)
+    partials = {name: partial_sweep(case, key, values, series) for name, key, values, series in specs}
+
+    def partial(rows):  # rows: (result_name, row) as they finished; a sweep shows once it has a point
+        mine = {name: [row for n, row in rows if n == name] for name in partials}
+        return {name: partials[name](r) for name, r in mine.items() if r}
+
+    return Job(label, None,
+               lambda progress, cancel, workers=1, on_result=None: run_sweeps(case, specs, progress, cancel, workers,
+                                                                              on_result),
+               runs, parallel=True, partial=partial, seconds=runs * study.expected_duration(case))
 
 
 class Runner(param.Parameterized):
@@ -423,8 +456,8 @@ class Runner(param.Parameterized):
             if job.partial is not None:
                 rows = []
 
-                def on_result(row, job=job, rows=rows):
-                    rows.append(row)
+                def on_result(*row, job=job, rows=rows):
+                    rows.append(row[0] if len(row) == 1 else row)  # a row, or (result name, row)
                     self._post_partial(cancel, staged, case, job, rows, throttle=True)
                 kwargs["on_result"] = on_result
             try:
@@ -443,7 +476,7 @@ class Runner(param.Parameterized):
                                        "Previous results kept.")
                 return
             done_before += job.seconds
-            staged[job.result_name] = result
+            staged.update(result if job.result_name is None else {job.result_name: result})
             if i + 1 < len(jobs):
                 self._post_partial(cancel, staged, case)  # this job's result on screen while the next runs
         elapsed = time.perf_counter() - t0
@@ -462,7 +495,8 @@ class Runner(param.Parameterized):
             self._last_partial = now
         shown = dict(staged, case=case)
         if job is not None:
-            shown[job.result_name] = job.partial(list(rows))
+            made = job.partial(list(rows))
+            shown.update(made if job.result_name is None else {job.result_name: made})
 
         def apply():
             if not (cancel.is_set() or not self.running):

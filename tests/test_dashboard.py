@@ -159,6 +159,24 @@ def test_rerun_of_an_unchanged_case_is_served_from_the_cache(ran_app):
     assert "from cache" in ran_app.runner.status
 
 
+def test_the_runs_two_sweeps_share_a_pool_but_are_cached_each(app):
+    """The Run's placement and parameter sweeps are one job (their runs through one pool of workers), each
+    cached on its own: a new parameter-sweep range reruns only that sweep, the placement sweep comes back from
+    the cache as the same object, and rows streamed from the second sweep do not show as the first's."""
+    assert app.run(blocking=True) and app.runner.status.startswith("Done"), app.runner.status
+    placement, sweep = app.session.placement, app.session.sweep
+    app.sweep_settings.param.update(start=14.0, stop=22.0, count=3)
+    assert app.run(blocking=True) and app.runner.status.startswith("Done"), app.runner.status
+    assert app.session.placement is placement
+    assert app.session.sweep is not sweep and list(app.session.sweep.table["value"]) == [14.0, 18.0, 22.0]
+    case = app.session.case
+    job = runs.sweeps_job(case, [("placement", {"key": "oscillator.distance_from_bit", "values": [100.0, 200.0],
+                                                 "series": None}),
+                                 ("sweep", {"key": "oscillator.frequency", "values": [12.0], "series": None})], "x")
+    shown = job.partial([("sweep", sweep.table.iloc[0].to_dict())])
+    assert set(shown) == {"sweep"} and len(shown["sweep"].table) == 1
+
+
 def test_background_run_reports_progress_and_finishes(app):
     """Run without blocking: the runner is busy in a thread, reports intermediate progress, and ends with
     results and 100 %."""

@@ -224,7 +224,7 @@ def test_two_sessions_run_at_once(browser, server_url, shots):
     a, b = pages
     idle = round_trip(b, 3)  # b's tab built (tabs are built on first visit) and its idle round trip known
     a.get_by_role("button", name="Run", exact=True).click()
-    a.get_by_text(re.compile(r"\(step \d/3\)")).first.wait_for(timeout=30_000)  # a's run has started
+    a.get_by_text(re.compile(r"\(step \d/2\)")).first.wait_for(timeout=30_000)  # a's run has started
     b.get_by_role("button", name="Run", exact=True).click()
     t0 = time.time()
     # While runs are in flight, b's session answers widget edits promptly: the event loop is not held by the
