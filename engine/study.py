@@ -498,15 +498,32 @@ class LocalThreads:
         return results
 
 
-def split_batches(groups: list[list], workers: int) -> list[list]:
-    """`groups` (lists of requests that belong together: a baseline followed by its tool runs) in `workers`
-    contiguous batches of about equal size. Contiguous, so a baseline steps with (some of) its tool runs;
-    split, so one baseline's sweep still uses every worker (whole groups kept one sweep on one core)."""
+BATCHES_PER_WORKER = 4  # see detf_runs
+
+
+def split_batches(groups: list[list], parts: int, cost=None) -> list[list]:
+    """`groups` (lists of requests that belong together: a baseline followed by its tool runs) in `parts`
+    contiguous batches of about equal cost (`cost(request)`, default 1 each). Contiguous, so a baseline steps
+    with (some of) its tool runs; split, so one baseline's sweep still uses every worker (whole groups kept one
+    sweep on one core); by cost, because runs on a finer mesh cost more (a frequency sweep's mesh is the one
+    its highest frequency needs: ≈ 3x a placement run's per simulated second on the study case)."""
     items = [r for g in groups for r in g]
     if not items:
         return []
-    size = math.ceil(len(items) / max(1, min(workers, len(items))))
-    return [items[i:i + size] for i in range(0, len(items), size)]
+    parts = max(1, min(parts, len(items)))
+    weights = np.array([1.0 if cost is None else float(cost(r)) for r in items])
+    # Cut where the running cost crosses each k/parts of the total (at the item whose middle crosses it).
+    mid = np.cumsum(weights) - 0.5 * weights
+    edges = [0] + [int(np.searchsorted(mid, k * weights.sum() / parts)) for k in range(1, parts)] + [len(items)]
+    return [items[a:b] for a, b in zip(edges[:-1], edges[1:]) if b > a]
+
+
+def run_cost(case: Case, with_companion: bool = False) -> float:
+    """A run's expected cost, relative (for balancing batches): simulated seconds × nodes × steps per second,
+    both ∝ 1 / element length (the time step follows the element length); a coarse companion (half the nodes,
+    twice the time step) adds a quarter."""
+    h = element_length(case)[0]
+    return expected_duration(case) / h ** 2 * (1.25 if with_companion else 1.0)
 
 
 class Batch(list):
@@ -552,7 +569,16 @@ def detf_runs(cases: list[Case], executor=None, progress=None, cancel=None, base
     # batch); an executor elsewhere (dask) gets the plain function and reports per batch.
     in_process = bool(getattr(executor, "in_process", False))
     n_workers = getattr(executor, "workers", None) or os.cpu_count() or 1
-    batches = split_batches(list(groups.values()) + loose, n_workers)
+    by_tag = {("baseline", bk): c for bk, c in needed.items()}
+    by_tag.update({("tool", i): c for i, c in enumerate(cases)})
+    # More batches than workers, costliest first (longest-processing-time order), pulled by the workers as
+    # they free up: runs' lengths are known only as they run (16-46 s on the study sweep), and fixed halves
+    # left one core idle for the last ~0.5 s of a dashboard Run (1.7-2.4 s; with 4 per worker 1.62-1.67 s).
+    def cost(r):
+        return run_cost(by_tag[r.tag], r.companion)
+
+    batches = sorted(split_batches(list(groups.values()) + loose, n_workers * BATCHES_PER_WORKER, cost),
+                     key=lambda b: -sum(cost(r) for r in b))
     expected = {r.tag: expected_duration(cases[r.tag[1]] if r.tag[0] == "tool" else needed[r.tag[1]])
                 for b in batches for r in b}
     total_runs = len(expected)

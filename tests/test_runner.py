@@ -276,7 +276,19 @@ def test_one_baseline_sweep_is_split_across_workers():
     of about equal size, the baseline first with its tool runs, every request once and in order (whole
     groups put such a sweep on one core: 11.7 s instead of 5.0 s for the fixed-numerics benchmark)."""
     group = ["baseline"] + [f"tool {i}" for i in range(16)]
-    batches = study.split_batches([group], workers=2)
+    batches = study.split_batches([group], parts=2)
     assert len(batches) == 2 and abs(len(batches[0]) - len(batches[1])) <= 1
     assert [r for b in batches for r in b] == group
     assert study.split_batches([], 2) == []
+
+
+def test_batches_are_split_by_cost():
+    """Runs on a finer mesh cost more (a frequency sweep's runs ≈ 3x a placement run's): contiguous batches of
+    about equal cost, not of equal count — every request once and in order, and no batch's cost further
+    from the mean than one request's."""
+    group = [("placement", 1.0)] * 16 + [("frequency", 2.8)] * 7
+    batches = study.split_batches([group], parts=2, cost=lambda r: r[1])
+    assert [r for b in batches for r in b] == group
+    sums = [sum(r[1] for r in b) for b in batches]
+    assert abs(sums[0] - sums[1]) <= 2.8
+    assert len(batches[0]) > len(batches[1])
