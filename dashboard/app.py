@@ -12,7 +12,7 @@ import io
 import panel as pn
 
 from dashboard import exports, runs, uploads
-from dashboard.common import Note
+from dashboard.common import Note, Text
 from dashboard.gain_view import GainView
 from dashboard.map_view import MapView
 from dashboard.oscillator_view import OscillatorView, SweepSettings
@@ -165,7 +165,9 @@ class App(pn.viewable.Viewer):
             pn.Row(self.run_button, self.cancel_button, sizing_mode="stretch_width"),
             pn.indicators.Progress(value=r.param.progress, max=100, sizing_mode="stretch_width", height=16,
                                    bar_color="primary"),
-            pn.pane.Markdown(r.param.status.rx.pipe(plain), sizing_mode="stretch_width", margin=(0, 10), name="status"),
+            # Text: the status changes with every progress report, of every session; a plain Markdown pane
+            # re-sent its stylesheets each time (a whole-document walk in Bokeh on the shared event loop).
+            Text(r.param.status.rx.pipe(plain), sizing_mode="stretch_width", margin=(0, 10), name="status"),
             pn.layout.Divider(),
             pn.pane.Markdown("**Case file** (the engine's JSON)", margin=(0, 10)),
             self.case_download, self.case_upload, self.reset_button,

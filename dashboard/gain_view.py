@@ -15,6 +15,7 @@ import panel as pn
 from dashboard import plots
 from dashboard import units as U
 from dashboard.text import plain
+from dashboard.common import Text
 from engine import study
 
 
@@ -76,7 +77,7 @@ class GainView(pn.viewable.Viewer):
         super().__init__(**params)
         self.session = session
         self.plot = pn.pane.HoloViews(gain_plot(None, session.units), sizing_mode="stretch_width")
-        self.text = pn.pane.Markdown("", sizing_mode="stretch_width", margin=(0, 10))
+        self.text = Text("", sizing_mode="stretch_width", margin=(0, 10))
         self._shown = None  # (detf result, units) on screen: a re-published cached result is not redrawn
         session.param.watch(lambda *e: self._refresh(), ["detf", "units"])
         self._refresh()

@@ -21,7 +21,7 @@ import param
 from dashboard import exports, plots, runs
 from dashboard import units as U
 from dashboard.oscillator_view import SweepSettings
-from dashboard.common import ExportBar, Live
+from dashboard.common import ExportBar, Live, Text
 from dashboard.state import QUANTITIES, SWEEPABLE
 from dashboard.text import plain
 from engine.errors import InputError
@@ -236,13 +236,13 @@ class MapView(pn.viewable.Viewer):
         self.y_settings = SweepSettings(session, [k for k in SWEEPABLE if k != PLACEMENT], prefix="map-y")
         self.x_settings.count = 8
         self.y_settings.count = 4
-        self.where = pn.pane.Markdown(self._where(), sizing_mode="stretch_width", margin=(0, 10),
+        self.where = Text(self._where(), sizing_mode="stretch_width", margin=(0, 10),
                                       css_classes=["detf-map-where"])
         self.heat = Live(lambda d: heat_map(d["map"], d["system"]), self._heat(), 420)
         self.band_plot = Live(lambda d: band(d["unc"], d["system"]), self._band(), 340)
         self.heat.pane.css_classes = ["detf-heat-map"]  # stable hooks for the browser test
         self.band_plot.pane.css_classes = ["detf-band"]
-        self.summary = pn.pane.Markdown("", sizing_mode="stretch_width", margin=(0, 10), css_classes=["detf-map-summary"])
+        self.summary = Text("", sizing_mode="stretch_width", margin=(0, 10), css_classes=["detf-map-summary"])
         self.map_button = pn.widgets.Button(label="Run map", color="primary", disabled=self.runner.param.running,
                                             css_classes=["detf-run-map"])
         self.unc_button = pn.widgets.Button(label="Run uncertainty", color="primary",
@@ -381,7 +381,7 @@ class MapView(pn.viewable.Viewer):
             self.unc_button,
             pn.Row(self.cancel_button),
             pn.indicators.Progress(value=self.runner.param.progress, max=100, sizing_mode="stretch_width", height=14),
-            pn.pane.Markdown(self.runner.param.status, margin=(0, 10), css_classes=["detf-map-status"]),
+            Text(self.runner.param.status, margin=(0, 10), css_classes=["detf-map-status"]),
             width=380)
         plotscol = pn.Column(
             self.summary,

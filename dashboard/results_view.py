@@ -8,7 +8,7 @@ import holoviews as hv
 import panel as pn
 
 from dashboard import figures, plots, wording
-from dashboard.common import ExportBar, framewise
+from dashboard.common import ExportBar, Text, framewise
 
 
 class _Live:
@@ -52,7 +52,7 @@ class ResultsView(pn.viewable.Viewer):
         self.session, self.runner = session, runner
         self.wob = _Drawn(figures.WobFigure(), 340)
         self.place = _Drawn(figures.CurveFigure("placement"), 340)
-        self.summary = pn.pane.Markdown(self._summary(), sizing_mode="stretch_width", margin=(0, 10))
+        self.summary = Text(self._summary(), sizing_mode="stretch_width", margin=(0, 10))
         self._refresh()
         session.param.watch(self._refresh, ["detf", "placement", "units", "case"])
         if runner is not None:

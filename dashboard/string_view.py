@@ -13,7 +13,7 @@ import param
 
 from dashboard import plots
 from dashboard import units as U
-from dashboard.common import HEADER_WRAP, ExportBar, framewise
+from dashboard.common import ExportBar, HEADER_WRAP, Text, framewise
 from dashboard.text import plain
 from engine.case import COMPONENT_KEYS
 
@@ -72,7 +72,7 @@ class StringView(pn.viewable.Viewer):
 
         self.session = session
         self.library = load_library()
-        self.source = pn.pane.Markdown("", sizing_mode="stretch_width", margin=(0, 10),
+        self.source = Text("", sizing_mode="stretch_width", margin=(0, 10),
                                        styles={"font-size": "0.85em", "color": "#555"})
         self.param.library_item.objects = list(self.library)
         self.library_item = next(iter(self.library))
@@ -93,7 +93,7 @@ class StringView(pn.viewable.Viewer):
         self.bit_button.on_click(lambda e: self.insert(self.library_item, -1))
         self.remove_button.on_click(lambda e: self.remove(self._selected()))
         self.export_bar = ExportBar("string", session)
-        self.totals = pn.pane.Markdown(self._totals(), sizing_mode="stretch_width", margin=(0, 10))
+        self.totals = Text(self._totals(), sizing_mode="stretch_width", margin=(0, 10))
         self._pipe = hv.streams.Pipe(data=self._payload())
         self.diagram = hv.DynamicMap(lambda data: framewise(plots.string_diagram(**data)), streams=[self._pipe])
         self._show_source()

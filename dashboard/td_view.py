@@ -18,7 +18,7 @@ from dashboard import exports
 from dashboard import units as U
 from dashboard.plots import (ACCENT, BASE, DIP, GREY, PALETTE, TOOL, _frame_opts, _line, _opts, _span, _vline, decimate,
                              placeholder)
-from dashboard.common import ExportBar, Live
+from dashboard.common import ExportBar, Live, Text
 from dashboard.text import plain
 from engine.errors import InputError
 
@@ -132,8 +132,8 @@ class TorqueDragView(pn.viewable.Viewer):
         # pane object per edit re-renders the whole bokeh figure on every keystroke of every tab).
         self.profile_live = Live(lambda d: buckling_profile(**d), self._profile_payload(), 360)
         self.broom_live = Live(lambda d: broomstick_plot(**d), self._broom_payload(), 400)
-        self.summary = pn.pane.Markdown(self._summary_text(), sizing_mode="stretch_width")
-        self.fit_text = pn.pane.Markdown("Upload measured hookloads (CSV/XLSX: bit depth, hookload, mode; units "
+        self.summary = Text(self._summary_text(), sizing_mode="stretch_width")
+        self.fit_text = Text("Upload measured hookloads (CSV/XLSX: bit depth, hookload, mode; units "
                                          "in the header), then **Fit**.", sizing_mode="stretch_width")
         self.upload = pn.widgets.FileInput(accept=".csv,.tsv,.txt,.xlsx", sizing_mode="stretch_width")
         self.upload.param.watch(self._on_upload, "value")

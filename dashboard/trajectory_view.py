@@ -9,7 +9,7 @@ from dashboard import plots
 from dashboard.exports import trajectory_frame
 from dashboard.forms import QuantityForm, TypedBox, quantity
 from dashboard import uploads
-from dashboard.common import HEADER_WRAP, ExportBar, Live
+from dashboard.common import ExportBar, HEADER_WRAP, Live, Text
 from dashboard.text import plain, quote
 from engine.errors import InputError
 from engine.survey_io import read_survey
@@ -40,7 +40,7 @@ class TrajectoryView(QuantityForm):
                                           show_index=False, height=280, sizing_mode="stretch_width",
                                           layout="fit_columns", configuration=HEADER_WRAP, sortable=False, theme="simple",
                                           formatters=self._formatters())
-        self.source = pn.pane.Markdown(self._source_text(), sizing_mode="stretch_width", margin=(0, 10))
+        self.source = Text(self._source_text(), sizing_mode="stretch_width", margin=(0, 10))
         self.export_bar = ExportBar("trajectory", session)
         self.name_box = TypedBox(label="Well / case name", value=session.case.name,
                                  description="Goes into the case file's name, the report and the export file names.",
