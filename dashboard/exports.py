@@ -228,9 +228,16 @@ def _svg_inline(obj) -> str:
     return svg.strip()
 
 
-def _fmt(v, dim, system):
-    if isinstance(v, bool) or v is None or isinstance(v, str):
-        return "from mud" if v is None else str(v).lower()
+# What an input left blank means (the engine's defaults), for the report's case table.
+BLANK = {"numerics.damping": "from mud", "numerics.element_length": "auto (λ/80 at the tool's frequency)",
+         "numerics.duration": "accuracy-controlled", "numerics.transient": "detected (MSER)"}
+
+
+def _fmt(v, dim, system, key=""):
+    if v is None:
+        return BLANK.get(key, "default")
+    if isinstance(v, bool) or isinstance(v, str):
+        return str(v).lower()
     if dim == "count":
         return f"{int(v)}"
     return f"{wording.human(U.to_display(v, dim, system))} {U.label(dim, system)}".strip()
@@ -312,7 +319,7 @@ def report_html(session) -> bytes:
         if key.startswith("numerics.") and key not in ("numerics.duration", "numerics.element_length",
                                                        "numerics.bit_model"):
             continue
-        inputs.append(f"<tr><td>{esc(text)}</td><td>{esc(_fmt(value_of(case, key), dim, s))}</td></tr>")
+        inputs.append(f"<tr><td>{esc(text)}</td><td>{esc(_fmt(value_of(case, key), dim, s, key))}</td></tr>")
     half = (len(inputs) + 1) // 2
     string_df = string_frame(case, s)
     string_rows = "".join(

@@ -873,3 +873,17 @@ def test_text_updates_send_the_text_not_new_stylesheets():
         assert app.oscillator.type_text("force", "5 klbf")
     assert "22.2 kN" in tool.text and "22.241 kN" in alert.text  # the texts did change
     assert {id(m): list(m.stylesheets) for m in (tool, alert)} == before
+
+
+def test_report_says_what_a_blank_numerics_input_means():
+    """A blank input in the report's case table is worded by what the engine does with it (it said 'from mud'
+    for every blank: the mesh and the run length too)."""
+    import re as _re
+
+    app = App()
+    case = app.session.case
+    assert case.numerics.duration is None and case.numerics.element_length is None
+    html = exports.report_html(app.session).decode()
+    cells = dict(_re.findall(r"<tr><td>([^<]+)</td><td>([^<]*)</td></tr>", html))
+    assert cells["Simulated time"] == "accuracy-controlled"
+    assert cells["Element length"].startswith("auto")
