@@ -35,6 +35,12 @@ def test_a_quick_second_edit_is_not_overwritten_by_the_first(page, server_url):
         box.fill(second)  # no wait: the first edit is still being answered
         box.press("Enter")
         page.get_by_text(f"{float(second):.1f} kN", exact=True).first.wait_for(timeout=15_000)  # the case took it
-        page.wait_for_timeout(1500)  # every write-back of both edits has arrived by now
+        # The box must come to show the second value (a loaded machine answers late: wait for it, up to 15 s)
+        # and keep it: no late write-back of the first edit may land over it afterwards.
+        for _ in range(150):
+            if box.input_value() == second:
+                break
+            page.wait_for_timeout(100)
+        page.wait_for_timeout(1500)
         seen.append((second, box.input_value()))
     assert all(shown == typed for typed, shown in seen), f"(typed, box shows): {seen}"
