@@ -177,11 +177,11 @@ def test_closed_tab_stops_its_runs(browser, server_url, server):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="open (issue 11 item 4): with eight sessions running, the ninth page took "
-                   "19-23 s against 3.5-4.7 s idle (load average 7-11 on the 2-core machine, other suites running, "
-                   "after the result plots were made cheap to update); py-spy dumps of the server during the load "
-                   "showed ordinary Panel work (the eight Run clicks, the ninth App, websocket writes), no one "
-                   "culprit; not yet found whether the rest is CPU contention or the loop")
+@pytest.mark.xfail(strict=False, reason="open (issue 11 item 4): with eight sessions running, the ninth page takes "
+                   "10-12.7 s against 2.2 s idle on a quiet 2-core machine; a py-spy record shows the server's event "
+                   "loop ~100 % busy: the ninth App's build (~2.9 s), the eight sessions' partial and final results "
+                   "(~3 s, incl. the hidden gain tab's HoloViews rebuild) and websocket writes (~1.4 s); a lower "
+                   "solver priority and slower progress/partial updates did not help")
 def test_eight_sessions_run_while_a_ninth_page_loads(browser, server_url, server):
     """Eight sessions run at once (queued on the compute slots), a ninth page loads within 3x its idle load
     time, every run completes, and 60 s after all close the server's memory is within 20 % of its start."""
