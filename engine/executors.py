@@ -151,6 +151,8 @@ class DaskExecutor:
                     left -= 1
                     if on_done is not None:
                         on_done(i, results[i])
+                    if cancel is not None and cancel.is_set():
+                        raise _cancelled()  # even if the rest came in together: a cancel is a cancel
         except BaseException:
             self.client.cancel(futures)  # queued tasks are dropped; a running one ends on its worker
             raise

@@ -492,6 +492,8 @@ class LocalThreads:
                     results[i] = f.result()
                     if on_done is not None:
                         on_done(i, results[i])
+                    if cancel is not None and cancel.is_set():
+                        raise Cancelled()  # even if the rest came in together: a cancel is a cancel
         finally:
             # A batch already running finishes in its thread (a thread cannot be stopped); the rest is dropped.
             pool.shutdown(wait=False, cancel_futures=True)
