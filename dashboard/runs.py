@@ -297,8 +297,9 @@ def sweeps_job(case: Case, named_specs: list, label: str) -> Job:
         return {name: partials[name](r) for name, r in mine.items() if r}
 
     return Job(label, None,
-               lambda progress, cancel, workers=1, on_result=None: run_sweeps(case, specs, progress, cancel, workers,
-                                                                              on_result),
+               lambda progress, cancel, workers=1, on_result=None: run_sweeps(
+                   case, specs, progress, cancel, workers,
+                   None if on_result is None else (lambda name, row: on_result((name, row)))),
                runs, parallel=True, partial=partial, seconds=runs * study.expected_duration(case))
 
 
@@ -456,8 +457,8 @@ class Runner(param.Parameterized):
             if job.partial is not None:
                 rows = []
 
-                def on_result(*row, job=job, rows=rows):
-                    rows.append(row[0] if len(row) == 1 else row)  # a row, or (result name, row)
+                def on_result(row, job=job, rows=rows):
+                    rows.append(row)
                     self._post_partial(cancel, staged, case, job, rows, throttle=True)
                 kwargs["on_result"] = on_result
             try:

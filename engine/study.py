@@ -571,13 +571,13 @@ def detf_runs(cases: list[Case], executor=None, progress=None, cancel=None, base
     # batch); an executor elsewhere (dask) gets the plain function and reports per batch.
     in_process = bool(getattr(executor, "in_process", False))
     n_workers = getattr(executor, "workers", None) or os.cpu_count() or 1
-    by_tag = {("baseline", bk): c for bk, c in needed.items()}
-    by_tag.update({("tool", i): c for i, c in enumerate(cases)})
+    costs = {("baseline", bk): run_cost(c, True) for bk, c in needed.items()}
+    costs.update({("tool", i): run_cost(c, error_estimate) for i, c in enumerate(cases)})
     # More batches than workers, costliest first (longest-processing-time order), pulled by the workers as
     # they free up: runs' lengths are known only as they run (16-46 s on the study sweep), and fixed halves
     # left one core idle for the last ~0.5 s of a dashboard Run (1.7-2.4 s; with 4 per worker 1.62-1.67 s).
     def cost(r):
-        return run_cost(by_tag[r.tag], r.companion)
+        return costs[r.tag]
 
     batches = sorted(split_batches(list(groups.values()) + loose, n_workers * BATCHES_PER_WORKER, cost),
                      key=lambda b: -sum(cost(r) for r in b))
