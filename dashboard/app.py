@@ -13,6 +13,7 @@ import panel as pn
 
 from dashboard import exports, runs, uploads
 from dashboard.common import Note, Text
+from dashboard.forms import install_typing_guard
 from dashboard.gain_view import GainView
 from dashboard.map_view import MapView
 from dashboard.oscillator_view import OscillatorView, SweepSettings
@@ -251,6 +252,7 @@ def build():
     pn.extension("tabulator", "filedropper", sizing_mode="stretch_width", notifications=False)
     app = App()
     app.session.background = background_runner(pn.state.curdoc)
+    install_typing_guard(pn.state.curdoc)
     return app.template()
 
 

@@ -102,6 +102,59 @@ def parse_quantity(text: str, dim: str, system: str, key: str):
     return shown, f"read {raw!r} as {fmt_number(shown)} {U.label(dim, system)}".rstrip()
 
 
+# Runs once in each page (a Bokeh 'document_ready' callback, `install_typing_guard`). The server answers an edit
+# by writing the converted value back into its box ('5 klbf' -> '22.241'). When that answer arrives while the
+# user is already typing the next value, BokehJS sets the input's text to it: the typed text is replaced, and
+# the Enter that follows sends nothing (the text equals what the server just set), so the edit is lost.
+# The guard gives each typed-box input (its host has the class `detf-typed`) a `value` setter that holds a
+# text sent from the server while the user has typed since their last Enter / leaving the box, and shows it
+# when they leave the box without sending anything (Enter or leaving with new text sends it, and the server
+# answers that newer text instead). Only standard DOM behaviour is relied on: 'input' events are composed
+# (they reach the document from inside Bokeh's shadow roots) and BokehJS writes the text through `value`.
+TYPING_GUARD_JS = """
+if (!window.detfTypingGuard) {
+  window.detfTypingGuard = true;
+  const native = Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, "value");
+  const guard = (input) => {
+    let typing = false;  // the user changed the text since it was last sent
+    let held = null;     // the newest text the server sent meanwhile
+    Object.defineProperty(input, "value", {
+      configurable: true,
+      get() { return native.get.call(this); },
+      set(text) {
+        if (typing && text !== native.get.call(this)) { held = text; return; }
+        native.set.call(this, text);
+      },
+    });
+    input.addEventListener("change", () => { typing = false; held = null; });  // sent: its answer follows
+    input.addEventListener("blur", () => {
+      typing = false;
+      if (held !== null) { native.set.call(input, held); held = null; }
+    });
+    return () => { typing = true; };
+  };
+  document.addEventListener("input", (event) => {
+    const path = event.composedPath();
+    const input = path[0];
+    if (!(input instanceof HTMLInputElement)) return;
+    if (!path.some((el) => el.classList && el.classList.contains("detf-typed"))) return;
+    if (!input.detfTyping) input.detfTyping = guard(input);
+    input.detfTyping();
+  }, true);
+}
+"""
+
+
+def install_typing_guard(doc) -> None:
+    """Install TYPING_GUARD_JS in the page of Bokeh document `doc` (once; nothing without a document)."""
+    if doc is None or getattr(doc, "_detf_typing_guard", False):
+        return
+    from bokeh.models import CustomJS
+
+    doc.js_on_event("document_ready", CustomJS(code=TYPING_GUARD_JS))
+    doc._detf_typing_guard = True
+
+
 class TypedBox(pn.widgets.TextInput):
     """A text box whose value reaches the server once per edit (Enter or leaving the box), at once.
 
@@ -257,6 +310,7 @@ class QuantityForm(pn.viewable.Viewer):
         if self._boxes.get(name):
             return self._boxes[name][0]  # one box per input (a test and the layout share it)
         p = self.param[name]
+        kw["css_classes"] = [*kw.get("css_classes", []), "detf-typed"]  # the page's typing guard keys on it
         box = TypedBox(label=p.label, description=p.doc, **kw)
         box._detf_shown = None
         self._boxes.setdefault(name, []).append(box)
