@@ -94,10 +94,11 @@ class RunQueue:
     """Process-wide compute slots (one per core), handed out first come, first served.
 
     Every session's run waits here for a slot before it computes, so however many users press Run the
-    server runs at most `slots` solver threads at once and the event loop (page loads, widget events) keeps
-    a core's worth of time: it is never queued behind runs. A session runs one thing at a time, so FIFO is
+    server runs at most `slots` solver threads at once; the event loop (page loads, widget events) is never
+    queued behind runs, it only shares the cores with them. A session runs one thing at a time, so FIFO is
     fair between sessions. A waiting run is told its place (1 = next) as the queue moves, and leaves the
-    queue at once when cancelled or when its session is destroyed.
+    queue at once when cancelled or when its session is destroyed. A run's parallel job may `borrow` a free
+    slot for as long as it runs, never one that somebody waits for.
     """
 
     def __init__(self, slots: int | None = None):
@@ -108,11 +109,9 @@ class RunQueue:
         self._waiting: list[object] = []  # tickets, oldest first
         self._busy = 0
 
-    def acquire(self, cancel: threading.Event, on_place: Callable[[int], None] | None = None,
-                extra: int = 0) -> int:
+    def acquire(self, cancel: threading.Event, on_place: Callable[[int], None] | None = None) -> None:
         """Wait for a slot (raises study.Cancelled if `cancel` is set meanwhile); on_place(n) is called with
-        the run's place in the queue (1 = next) whenever it changes. Then also take up to `extra` more slots
-        if they are free and nobody waits (a lone user's sweep uses two threads). Returns the slots held."""
+        the run's place in the queue (1 = next) whenever it changes."""
         ticket = object()
         with self._cond:
             self._waiting.append(ticket)
@@ -131,11 +130,15 @@ class RunQueue:
             finally:
                 self._waiting.remove(ticket)
                 self._cond.notify_all()
-            held = 1
-            while held < 1 + extra and self._busy + held < self.slots and not self._waiting:
-                held += 1
-            self._busy += held
-            return held
+            self._busy += 1
+
+    def borrow(self, n: int) -> int:
+        """Take up to `n` more slots at once if they are free and nobody waits (a lone user's sweep uses two
+        threads; a waiting user is served first). Returns how many were taken: give them back with release."""
+        with self._cond:
+            taken = 0 if self._waiting else max(0, min(n, self.slots - self._busy))
+            self._busy += taken
+            return taken
 
     def release(self, held: int) -> None:
         with self._cond:
@@ -428,18 +431,19 @@ class Runner(param.Parameterized):
                     f"(the server runs {self.queue.slots} at a time).")
             self._post(lambda: self._progress(cancel, None, text))
         try:
-            held = 0 if cached else self.queue.acquire(cancel, place, extra=1)
+            if not cached:
+                self.queue.acquire(cancel, place)
         except study.Cancelled:
             self._finish("warning", "Run cancelled: previous results kept.")
             return
         t0 = time.perf_counter()
         try:
-            self._compute(jobs, cancel, total, done_before, case, staged, max(1, held), t0, cached)
+            self._compute(jobs, cancel, total, done_before, case, staged, t0, cached)
         finally:
-            if held:
-                self.queue.release(held)
+            if not cached:
+                self.queue.release(1)
 
-    def _compute(self, jobs, cancel, total, done_before, case, staged, workers, t0, cached) -> None:
+    def _compute(self, jobs, cancel, total, done_before, case, staged, t0, cached) -> None:
         for i, job in enumerate(jobs):
             prefix = f"{job.label}" + (f" (step {i + 1}/{len(jobs)})" if len(jobs) > 1 else "")
 
@@ -453,7 +457,10 @@ class Runner(param.Parameterized):
                 self._post(lambda: self._progress(cancel, int(100 * frac), text), throttle=True)
 
             self._post(lambda prefix=prefix: self._progress(cancel, None, f"{prefix}…"))
-            kwargs = {"workers": workers} if job.parallel else {}
+            # A parallel job borrows a free slot for its second thread, only for as long as it runs: the
+            # one-thread jobs (the DETF pair) must not keep a slot idle that a waiting user could use.
+            borrowed = self.queue.borrow(1) if job.parallel and not cached else 0
+            kwargs = {"workers": 1 + borrowed} if job.parallel else {}
             if job.partial is not None:
                 rows = []
 
@@ -464,7 +471,10 @@ class Runner(param.Parameterized):
             try:
                 if cancel.is_set():
                     raise study.Cancelled()
-                result = job.compute(progress, cancel, **kwargs)
+                try:
+                    result = job.compute(progress, cancel, **kwargs)
+                finally:
+                    self.queue.release(borrowed)
             except study.Cancelled:
                 self._finish("warning", "Run cancelled: previous results kept.")
                 return

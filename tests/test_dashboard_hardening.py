@@ -29,7 +29,8 @@ def test_queue_runs_at_most_slots_at_once_first_come_first_served():
     go = threading.Event()  # the first two hold their slots until every run has asked
 
     def user(i):
-        held = q.acquire(threading.Event(), on_place=lambda n, i=i: places.setdefault(i, []).append(n))
+        q.acquire(threading.Event(), on_place=lambda n, i=i: places.setdefault(i, []).append(n))
+        held = 1
         with lock:
             active[0] += held
             peak[0] = max(peak[0], active[0])
@@ -56,14 +57,24 @@ def test_queue_runs_at_most_slots_at_once_first_come_first_served():
     assert places[5][-1] == 1  # then next
 
 
-def test_a_lone_run_takes_a_free_second_slot_but_not_one_someone_waits_for():
+def test_a_lone_run_borrows_a_free_second_slot_but_not_one_someone_waits_for():
     q = runs.RunQueue(slots=2)
-    assert q.acquire(threading.Event(), extra=1) == 2
+    q.acquire(threading.Event())
+    assert q.borrow(1) == 1  # free, and nobody waits
+    q.release(1)
+    done = threading.Event()
+    waiter = threading.Thread(target=lambda: (q.acquire(threading.Event()), done.wait(5), q.release(1)))
+    q.acquire(threading.Event())  # both slots taken: the next user has to wait
+    waiter.start()
+    while q.waiting == 0:
+        time.sleep(0.01)
+    q.release(1)  # a slot is free, but the waiting user gets it, not a borrower
+    assert q.borrow(1) == 0
+    done.set()
+    waiter.join(5)
+    assert q.borrow(1) == 1
     q.release(2)
-    assert q.acquire(threading.Event(), extra=0) == 1
-    assert q.acquire(threading.Event(), extra=1) == 1  # only one left
-    q.release(1)
-    q.release(1)
+    assert q.busy == 0
 
 
 def test_cancel_leaves_the_queue_at_once():
@@ -97,14 +108,14 @@ def test_waiting_session_is_told_its_place_and_runs_after():
     app.sweep_settings.param.update(count=2)
     q = runs.RunQueue(slots=1)
     app.runner.queue = q
-    held = q.acquire(threading.Event())
+    q.acquire(threading.Event())
     runs.RESULTS.clear()
     assert app.run()
     deadline = time.time() + 10
     while "place 1 in the queue" not in app.runner.status and time.time() < deadline:
         time.sleep(0.05)
     assert "Waiting for a free compute slot: place 1 in the queue" in app.runner.status
-    q.release(held)
+    q.release(1)
     assert app.runner.wait(300)
     assert app.runner.status.startswith("Done"), app.runner.status
 
