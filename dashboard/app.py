@@ -11,7 +11,7 @@ import io
 
 import panel as pn
 
-from dashboard import exports, runs, uploads
+from dashboard import exports, panel_fix, runs, uploads
 from dashboard.common import Note, Text
 from dashboard.forms import install_typing_guard
 from dashboard.gain_view import GainView
@@ -25,6 +25,8 @@ from dashboard.td_view import TorqueDragView
 from dashboard.text import plain, quote
 from dashboard.trajectory_view import TrajectoryView
 from engine.case import MAX_CASE_BYTES
+
+panel_fix.install()  # before any session: Panel's direct websocket writes could lose a page's last update
 
 TITLE = "DETF · hydraulic oscillator placement"
 RESULTS_TAB = 0

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from browser.test_app_browser import LOAD_TIMEOUT, RUN_TIMEOUT, open_app, quick_settings, round_trip, \
-    set_number, tab
+    run_and_wait, set_number, tab
 
 pytestmark = pytest.mark.browser
 
@@ -176,15 +176,40 @@ def test_closed_tab_stops_its_runs(browser, server_url, server):
     assert (server.cpu_seconds() - c1) / 2.0 < 0.25, "the closed session's run still burns CPU"
 
 
+# A closed page's session is destroyed after Bokeh's unused-session lifetime (15 s) at its next check (every
+# 17 s): by then it is gone for sure.
+SESSION_GONE_S = 35
+
+
+def pause_scripts(page):
+    """Stop `page`'s JavaScript (Chrome DevTools' Debugger.pause) until `resume_scripts(page)`: it draws
+    nothing and uses no CPU, while its websocket still takes in everything the server sends."""
+    cdp = page.context.new_cdp_session(page)
+    cdp.send("Debugger.enable")
+    cdp.send("Debugger.pause")
+    page.detf_cdp = cdp
+
+
+def resume_scripts(page):
+    page.detf_cdp.send("Debugger.resume")
+    page.detf_cdp.send("Debugger.disable")
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="open (issue 11 item 4): with eight sessions running, the ninth page takes "
-                   "10-12.7 s against 2.2 s idle on a quiet 2-core machine; a py-spy record shows the server's event "
-                   "loop ~100 % busy: the ninth App's build (~2.9 s), the eight sessions' partial and final results "
-                   "(~3 s, incl. the hidden gain tab's HoloViews rebuild) and websocket writes (~1.4 s); a lower "
-                   "solver priority and slower progress/partial updates did not help")
 def test_eight_sessions_run_while_a_ninth_page_loads(browser, server_url, server):
     """Eight sessions run at once (queued on the compute slots), a ninth page loads within 3x its idle load
-    time, every run completes, and 60 s after all close the server's memory is within 20 % of its start."""
+    time while the server computes their runs, every run completes, and 60 s after all close the server's
+    memory is within 20 % of its start.
+
+    The eight users' browsers are paused once their Run has started (the server has answered the click).
+    Served, they run on the users' own machines; here they would share the test machine's two cores with the
+    server and the ninth page. Measured without the pause, their drawing of progress and results (and
+    FilePond's 60 frames-per-second loop in each page) took 8-16 of the 14-22 core-seconds while the ninth page
+    loaded, and that is not the server's load. The server still does all its work for them: the runs, and
+    every patch computed and written to their websockets. The runs are long enough to
+    be computing while the ninth page loads (40 simulated s each, eight in the queue): the test checks that the last results come well after it loaded."""
+    from playwright.sync_api import expect
+
     def load_time():
         context = browser.new_context()
         t0 = time.perf_counter()
@@ -193,21 +218,37 @@ def test_eight_sessions_run_while_a_ninth_page_loads(browser, server_url, server
         context.close()
         return t
 
-    load_time()  # warm
+    # The server's one-time costs first (lazy imports, each tab's first build, the solver's first run; a
+    # shorter run than below, so theirs are not cache hits), then its memory with none of these sessions left.
+    context = browser.new_context()
+    warm = open_app(context.new_page(), server_url)
+    quick_settings(warm, duration=3)
+    run_and_wait(warm)
+    context.close()
+    load_time()
     idle = load_time()
+    time.sleep(SESSION_GONE_S)
     rss0 = server.rss()
     pages = []
     for _ in range(8):
         p = open_app(browser.new_context().new_page(), server_url)
-        quick_settings(p, duration=3)
+        quick_settings(p, duration=40)
         pages.append(p)
     for p in pages:
-        p.get_by_role("button", name="Run", exact=True).click()
+        run = p.get_by_role("button", name="Run", exact=True)
+        run.click()
+        expect(run).to_be_disabled(timeout=60_000)  # the server took the click: this session is running
+        pause_scripts(p)
     busy = load_time()
+    loaded = time.perf_counter()
+    for p in pages:
+        resume_scripts(p)
     for p in pages:
         p.get_by_text("Done in").wait_for(timeout=RUN_TIMEOUT * 4)
+    runs_went_on = time.perf_counter() - loaded  # the last session's results came this long after the load
+    assert runs_went_on > 2.0, f"the runs were over {runs_went_on:.1f} s after the ninth page loaded"
     assert busy < 3 * idle, f"ninth page {busy:.1f} s vs idle {idle:.1f} s"
     for p in pages:
         p.context.close()
     time.sleep(60)
-    assert server.rss() < 1.2 * rss0, (rss0, server.rss())
+    assert server.rss() < 1.2 * rss0, f"server memory {server.rss() / 2**20:.0f} MB, {rss0 / 2**20:.0f} MB at the start"
