@@ -8,6 +8,7 @@ second task returns without writing, and the second message is never sent.
 from __future__ import annotations
 
 import asyncio
+import threading
 
 import pytest
 from bokeh.document import Document
@@ -17,8 +18,8 @@ from dashboard import panel_fix
 
 
 class RecordingSocket:
-    def __init__(self, loop):
-        self.loop, self.sent, self.pending = loop, [], []
+    def __init__(self):
+        self.sent, self.pending = [], []
 
 
 class Connection:
@@ -31,7 +32,7 @@ def write(conn, events=None, msg=None):
     at once."""
     socket = conn._socket
     socket.sent.append(msg)
-    future = socket.loop.create_future()
+    future = asyncio.get_running_loop().create_future()
     if socket.pending:
         future.set_result(None)
     socket.pending.append(future)
@@ -55,20 +56,34 @@ async def race(doc, conn):
     await asyncio.wait_for(asyncio.gather(first, second), 2)
 
 
+def in_own_loop(coroutine) -> None:
+    """Run `coroutine` to its end on a new event loop in a thread of its own (another test may have left a
+    loop running in this one)."""
+    errors = []
+
+    def run():
+        try:
+            asyncio.run(coroutine)
+        except BaseException as exc:  # re-raised in the test's thread
+            errors.append(exc)
+    thread = threading.Thread(target=run)
+    thread.start()
+    thread.join(10)
+    if errors:
+        raise errors[0]
+
+
 @pytest.fixture
-def recording(monkeypatch):
+def conn(monkeypatch):
     monkeypatch.setitem(pdoc.extra_socket_handlers, RecordingSocket, write)
     monkeypatch.setattr(pdoc, "_dispatch_msgs", pdoc._dispatch_msgs)  # undone after the test
     monkeypatch.setattr(panel_fix, "_installed", False)
-    loop = asyncio.new_event_loop()
-    yield loop, Connection(RecordingSocket(loop))
-    loop.close()
+    return Connection(RecordingSocket())
 
 
-def test_a_message_queued_while_another_is_written_is_sent(recording):
-    loop, conn = recording
+def test_a_message_queued_while_another_is_written_is_sent(conn):
     assert panel_fix.install()
     doc = Document()
-    loop.run_until_complete(race(doc, conn))
+    in_own_loop(race(doc, conn))
     assert conn._socket.sent == ["first", "second"]
     assert doc not in pdoc._WRITE_MSGS and doc not in pdoc._WRITE_BLOCK  # nothing left queued or blocked
