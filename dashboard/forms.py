@@ -166,6 +166,10 @@ class TypedBox(pn.widgets.TextInput):
 
     _priority_changes = ["value"]
 
+    def __init__(self, **params):
+        params["css_classes"] = [*params.get("css_classes", []), "detf-typed"]  # what the typing guard keys on
+        super().__init__(**params)
+
     def _get_model(self, doc, root=None, parent=None, comm=None):
         return super(pn.widgets.TextInput, self)._get_model(doc, root, parent, comm)  # without 'enter-pressed'
 
@@ -310,7 +314,6 @@ class QuantityForm(pn.viewable.Viewer):
         if self._boxes.get(name):
             return self._boxes[name][0]  # one box per input (a test and the layout share it)
         p = self.param[name]
-        kw["css_classes"] = [*kw.get("css_classes", []), "detf-typed"]  # the page's typing guard keys on it
         box = TypedBox(label=p.label, description=p.doc, **kw)
         box._detf_shown = None
         self._boxes.setdefault(name, []).append(box)

@@ -206,8 +206,9 @@ def test_eight_sessions_run_while_a_ninth_page_loads(browser, server_url, server
     server and the ninth page. Measured without the pause, their drawing of progress and results (and
     FilePond's 60 frames-per-second loop in each page) took 8-16 of the 14-22 core-seconds while the ninth page
     loaded, and that is not the server's load. The server still does all its work for them: the runs, and
-    every patch computed and written to their websockets. The runs are long enough to
-    be computing while the ninth page loads (40 simulated s each, eight in the queue): the test checks that the last results come well after it loaded."""
+    every patch computed and written to their websockets. The runs are long enough (40 simulated s each,
+    eight in the queue) to be computing while the ninth page loads: the test checks that the last results
+    come well after it loaded."""
     from playwright.sync_api import expect
 
     def load_time():
