@@ -20,6 +20,7 @@ import pandas as pd
 from dashboard import plots, wording
 from dashboard import units as U
 from dashboard.state import QUANTITIES, value_of
+from engine import csvsafe
 from engine.errors import InputError
 
 PLOTS = {"wob": "WOB time series", "placement": "DETF vs placement", "sweep": "DETF vs parameter",
@@ -126,13 +127,20 @@ def standalone_html(obj, title: str = "DETF plot") -> bytes:
 def export(name: str, fmt: str, session) -> bytes:
     """Bytes of plot `name` in `fmt` (png, svg, html, csv)."""
     if fmt == "csv":
-        return data_frame(name, session).to_csv(index=False).encode()
+        return csv_bytes(data_frame(name, session))
     if fmt in ("png", "svg"):
         _load_matplotlib()
         return render(figure(name, session, "matplotlib"), fmt)
     if fmt == "html":
         return render(figure(name, session, "bokeh"), fmt)
     raise InputError(f"unknown export format {fmt!r} (one of {', '.join(FORMATS)})")
+
+
+def csv_bytes(frame: pd.DataFrame) -> bytes:
+    """`frame` as CSV bytes (UTF-8, no index), text cells that start like a spreadsheet formula quoted
+    (`engine.csvsafe`: a component named '=HYPERLINK(...)' must open as text). Every CSV export of the
+    dashboard should come through here."""
+    return csvsafe.to_csv(frame).encode()
 
 
 def filename(name: str, fmt: str, session) -> str:

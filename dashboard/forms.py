@@ -23,6 +23,7 @@ import param
 from dashboard import units as U
 from dashboard.state import QUANTITIES, Session, schema_entry, value_of
 from engine.errors import InputError
+from engine.units import _cut
 
 
 def quantity(key: str, **extra) -> param.Parameter:
@@ -83,9 +84,15 @@ def parse_quantity(text: str, dim: str, system: str, key: str):
     if raw == "":
         return None, ""
     try:
-        return float(raw.replace("\u2212", "-")), ""
+        number = float(raw.replace("\u2212", "-"))
     except ValueError:
         pass
+    else:
+        # float() also reads 'nan', 'Infinity' and '1e309' (which overflows to inf): none is a value a case can
+        # take, and passed on they read as a blank box ("missing required key", or an optional input cleared).
+        if not math.isfinite(number):
+            raise InputError(f"{key}: {_cut(raw)!r} is not a finite number; type a number such as 12.5")
+        return number, ""
     if dim in ("dimensionless", "count", "dls", "angle", "torque"):
         raise InputError(f"{key}: cannot read {raw[:60]!r} as a number")
     from engine.case import dimension_of
@@ -256,10 +263,18 @@ class QuantityForm(pn.viewable.Viewer):
             dim = self._dimension(e.name)
             new = e.new
             if dim not in ("choice", "bool", "count") and new is not None:
-                if not math.isfinite(new):
-                    new = None
-                else:
-                    new = U.from_display(float(new), dim, system)
+                si = U.from_display(float(new), dim, system) if math.isfinite(new) else new
+                # Not None (a blank box): NaN or infinity set on the parameter, or a huge display value that
+                # overflows in SI (1e308 klbf), is refused by name and the previous value kept.
+                if not math.isfinite(si):
+                    shown = f"{new:g} {U.label(dim, system)}".strip() if math.isfinite(new) else f"{new!r}"
+                    why = "is too large (it overflows in SI units)" if math.isfinite(new) else "is not a finite number"
+                    self._last_ok = False
+                    self.session.notify("danger", f"Not applied: {self.FIELDS[e.name]}: {shown} {why}. The box "
+                                                  f"shows the previous value again.")
+                    self._pull()
+                    return
+                new = si
             changes[self.FIELDS[e.name]] = new
         with pn.io.hold():  # every view's changes for this edit go to the browser as one message
             self._last_ok = self.session.update(changes)

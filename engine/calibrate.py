@@ -17,10 +17,15 @@ from engine.broomstick import hookloads
 from engine.case import Case
 from engine.errors import InputError
 from engine.hookload_io import Measured
+from engine.limits import check_fit
+from engine.units import _cut
 
 FITTABLE = ("friction_cased", "friction_open")
 JACOBIAN_STEP = 1e-4  # in friction factor: hookloads are smooth in μ, and ~1e-4 keeps RK4 noise (≪ 1 N) small
 MAX_ITERATIONS = 30
+# N: the largest hookload a reading can be, 20 MN (about 2 000 t): above the ~1 000-1 400 t hoisting rating of the
+# largest rigs. A value beyond it is a unit or typing error, and 1e200 N would overflow the sum of squares.
+MAX_HOOKLOAD = 2e7
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,9 +64,15 @@ def calibrate(case: Case, measured: Measured, fit=("friction_open",)) -> Calibra
     fit = tuple(dict.fromkeys(fit))
     for name in fit:
         if name not in FITTABLE:
-            raise InputError(f"--fit: {name!r} is not one of {', '.join(FITTABLE)}")
+            raise InputError(f"--fit: {_cut(name)!r} is not one of {', '.join(FITTABLE)}")
     if not fit:
         raise InputError("--fit: name at least one friction factor")
+    # Its cost is known now (distinct depths x modes hookloads per model evaluation): refuse before any runs.
+    check_fit(len(np.unique(measured.bit_depth)), len(set(measured.mode)))
+    for h, row in zip(measured.hookload, measured.rows):
+        if not h <= MAX_HOOKLOAD:
+            raise InputError(f"measured-hookload row/line {row}: hookload {h / 1e3:.4g} kN is above "
+                             f"{MAX_HOOKLOAD / 1e3:g} kN (2 000 t), more than any rig lifts; check the unit")
     for d, row in zip(measured.bit_depth, measured.rows):
         if d > case.bit_depth + 1e-6:
             raise InputError(f"measured-hookload row/line {row}: bit depth {d:g} m is below the case's bit depth "

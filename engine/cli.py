@@ -8,14 +8,16 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import logging
 import math
 import sys
+import warnings
 
 import numpy as np
 
 from engine.errors import InputError
 from engine.limits import MAX_STUDY_RUNS
-from engine.units import SI_UNIT, convert, to_si
+from engine.units import SI_UNIT, _cut, convert, to_si
 
 # Output quantities: name -> dimension; unit per system.
 OUTPUT_UNITS = {
@@ -124,11 +126,19 @@ def load(args):
     return case
 
 
+def write_csv(frame, path) -> None:
+    """Write a DataFrame as CSV to `path` (no index), text that starts like a spreadsheet formula quoted
+    (`engine.csvsafe`; numbers stay numbers). Every CSV the CLI writes goes through here."""
+    from engine.csvsafe import to_csv
+
+    to_csv(frame, path)
+
+
 def write_rows(args, rows, summary: dict, inline: str | None = None) -> dict:
     """Write the table `rows` (a DataFrame) as CSV to --out and name the file in the summary; without --out,
     put the rows into the summary under `inline` (if given). Returns the summary."""
     if args.out:
-        rows.to_csv(args.out, index=False)
+        write_csv(rows, args.out)
         summary["out"] = args.out
     elif inline:
         summary[inline] = rows.to_dict(orient="records")
@@ -168,11 +178,13 @@ def cmd_simulate(args, out: Output):
 
     case = load(args)
     for n in case.notes:
-        print(f"note: {n}", file=sys.stderr)
+        say(f"note: {n}")
     if case.oscillator is None and not args.no_tool:
         print("note: the case has no oscillator block: baseline run only (as --no-tool)", file=sys.stderr)
         args.no_tool = True
     gain = bool(getattr(args, "gain_out", None)) and not args.no_tool
+    if not args.no_tool:
+        study.check_detf(case)  # the tool run's cost too, before the baseline spends its seconds
     show = progress_printer("baseline (no tool)")
     baseline = study.simulate(case, with_tool=False, progress=show, companion=not args.no_tool and not gain,
                               diagnostics=gain)
@@ -215,7 +227,7 @@ def cmd_simulate(args, out: Output):
     if args.out:
         import pandas as pd
 
-        pd.DataFrame(frame).to_csv(args.out, index=False)
+        write_csv(pd.DataFrame(frame), args.out)
         summary["out"] = args.out
     return summary
 
@@ -244,11 +256,11 @@ def _write_gain(g, path, out: Output) -> dict:
     """Write the friction-release profile as CSV; return its budget (in output units) for the summary."""
     import pandas as pd
 
-    pd.DataFrame({out.name("md", "length"): out.array(g.md, "length"),
-                  out.name("friction_released", "force_per_length"): out.array(g.released, "force_per_length"),
-                  "sliding_fraction_with_tool": g.sliding_tool, "sliding_fraction_without_tool": g.sliding_baseline,
-                  "tool": [bool(g.tool_md and g.tool_md[0] <= m <= g.tool_md[1] + 5.0) for m in g.md],
-                  }).to_csv(path, index=False)
+    write_csv(pd.DataFrame({
+        out.name("md", "length"): out.array(g.md, "length"),
+        out.name("friction_released", "force_per_length"): out.array(g.released, "force_per_length"),
+        "sliding_fraction_with_tool": g.sliding_tool, "sliding_fraction_without_tool": g.sliding_baseline,
+        "tool": [bool(g.tool_md and g.tool_md[0] <= m <= g.tool_md[1] + 5.0) for m in g.md]}), path)
     budget = {out.name(k[:-2], "force"): out.value(v, "force") for k, v in g.budget.items()}
     return {"out": path, "budget": budget,
             out.name("tool_md", "length"): [out.value(x, "length") for x in (g.tool_md or ())],
@@ -277,7 +289,7 @@ def cmd_sweep(args, out: Output):
             raise InputError(f"--series {skey[:60]!r}: not a numeric key of the case")
         series = (skey, parse_values(svals, dimension_of(skey), skey))
     for n in case.notes:
-        print(f"note: {n}", file=sys.stderr)
+        say(f"note: {n}")
 
     last = [None]
 
@@ -355,14 +367,15 @@ def numeric_key(case, key: str, flag: str) -> str:
     from engine.case import dimension_of, numeric_keys
 
     if key not in numeric_keys(case):
-        raise InputError(f"{flag} {key!r}: not a numeric key of the case")
+        raise InputError(f"{flag} {_cut(key)!r}: not a numeric key of the case")
     return dimension_of(key)
 
 
 def parse_axis(case, text: str, flag: str):
     """'KEY=START:STOP:STEP' or 'KEY=v1,v2' -> (key, dimension, SI values)."""
     if "=" not in text:
-        raise InputError(f"{flag} {text!r}: expected KEY=START:STOP:STEP, e.g. oscillator.frequency=10Hz:20Hz:5Hz")
+        raise InputError(f"{flag} {_cut(text)!r}: expected KEY=START:STOP:STEP, e.g. "
+                         f"oscillator.frequency=10Hz:20Hz:5Hz")
     key, spec = (p.strip() for p in text.split("=", 1))
     dim = numeric_key(case, key, flag)
     return key, dim, parse_values(spec, dim, key)
@@ -382,9 +395,9 @@ def cmd_map(args, out: Output):
     xk, xd, xv = parse_axis(case, args.x, "--x")
     yk, yd, yv = parse_axis(case, args.y, "--y")
     if xk == yk:
-        raise InputError(f"--y {yk!r}: the same key as --x")
+        raise InputError(f"--y {_cut(yk)!r}: the same key as --x")
     for n in case.notes:
-        print(f"note: {n}", file=sys.stderr)
+        say(f"note: {n}")
     with executor_for(args) as executor:
         m = design_map(case, xk, xv, yk, yv, executor=executor, progress=run_progress)
     f = m.frame()
@@ -425,7 +438,7 @@ def cmd_uncertainty(args, out: Output):
     pdim = numeric_key(case, args.param, "--param")
     values = parse_values(args.values, pdim, args.param)
     for n in case.notes:
-        print(f"note: {n}", file=sys.stderr)
+        say(f"note: {n}")
     with executor_for(args) as executor:
         u = uncertainty(case, vary, args.samples, args.param, values, seed=args.seed, executor=executor,
                         progress=run_progress)
@@ -481,7 +494,7 @@ def cmd_td(args, out: Output):
                               out.name("contact", "force_per_length"): out.array(td.contact, "force_per_length"),
                               "inclination_deg": np.degrees(td.inc)})
         _add_buckling_columns(frame, td, out)
-        frame.to_csv(args.out, index=False)
+        write_csv(frame, args.out)
         summary["out"] = args.out
     return summary
 
@@ -585,7 +598,7 @@ def cmd_calibrate(args, out: Output):
     summary["iterations"] = result.iterations
     summary["notes"] = list(case.notes) + list(measured.notes)
     if args.out:
-        pd_frame(summary["points"]).to_csv(args.out, index=False)
+        write_csv(pd_frame(summary["points"]), args.out)
         summary["out"] = args.out
     return summary
 
@@ -652,11 +665,71 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+MAX_LINE = 300  # characters of one line on stderr: a message quotes the user's text, never kilobytes of it
+MAX_LIBRARY_NOTES = 20  # library messages kept as notes (a damaged LAS file can log one per line)
+
+
+def one_line(text, limit: int = MAX_LINE) -> str:
+    """`text` as one printable line of at most `limit` characters: control characters (a newline, a carriage
+    return or a terminal escape in the user's text) written escaped, a longer text cut, ending in '…'."""
+    raw = str(text)
+    # Only the head is looked at: a 20 000-character message costs no more than a short one.
+    shown = "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in raw[:limit])
+    if len(raw) > limit or len(shown) > limit:
+        return shown[:limit - 1] + "…"
+    return shown
+
+
+def say(text) -> None:
+    """Print one bounded line (`one_line`) on stderr."""
+    print(one_line(text), file=sys.stderr, flush=True)
+
+
+class _NoteHandler(logging.Handler):
+    """Keeps a library's log records (WARNING and up) as note texts instead of printing them."""
+
+    def __init__(self, notes: list):
+        super().__init__(logging.WARNING)
+        self.notes = notes
+
+    def emit(self, record):
+        self.notes.append(f"{record.name.split('.')[0]}: {record.getMessage()}")
+
+
+@contextlib.contextmanager
+def library_messages():
+    """Collect what libraries would print on stderr while a command runs -- Python warnings (numpy's
+    RuntimeWarning, pandas, openpyxl) and lasio's log records ('Could not convert curve #1 ...') -- as a list
+    of notes: a refused input then gives one line on stderr, and a good one keeps them among its JSON notes.
+    The list is filled when the block ends without an error (deduplicated, each cut to 200 characters, at most
+    MAX_LIBRARY_NOTES)."""
+    notes: list[str] = []
+    raw: list[str] = []
+    handler = _NoteHandler(raw)
+    lasio_log = logging.getLogger("lasio")
+    propagate = lasio_log.propagate
+    lasio_log.addHandler(handler)
+    lasio_log.propagate = False  # lasio has no handler of its own: Python's last resort would print it
+    try:
+        # record=True replaces the module-wide warning printer, so warnings of the sweep's worker threads are
+        # caught too; the filters stay as they are (an ignored warning stays ignored).
+        with warnings.catch_warnings(record=True) as caught:
+            yield notes
+        raw.extend(f"{w.category.__name__}: {w.message}" for w in caught)
+        kept = list(dict.fromkeys(one_line(n, 200) for n in raw))
+        notes.extend(kept[:MAX_LIBRARY_NOTES])
+        if len(kept) > MAX_LIBRARY_NOTES:
+            notes.append(f"{len(kept) - MAX_LIBRARY_NOTES} more library messages not shown")
+    finally:
+        lasio_log.removeHandler(handler)
+        lasio_log.propagate = propagate
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse, but a usage error is one line on stderr (exit 2), like every other bad input."""
 
     def error(self, message):
-        print(f"detf: error: {message} (see {self.prog} --help)"[:400], file=sys.stderr)
+        say(f"detf: error: {message} (see {self.prog} --help)")
         raise SystemExit(2)
 
 
@@ -687,30 +760,34 @@ def main(argv=None) -> int:
     out = Output(args.units)
     try:
         check_output_paths(args)
-        summary = {"simulate": cmd_simulate, "sweep": cmd_sweep, "td": cmd_td, "broomstick": cmd_broomstick,
-                   "calibrate": cmd_calibrate, "map": cmd_map, "uncertainty": cmd_uncertainty}[args.command](args, out)
-    except InputError as exc:
-        print(f"detf: error: {exc}", file=sys.stderr)
+        with library_messages() as library_notes:
+            summary = {"simulate": cmd_simulate, "sweep": cmd_sweep, "td": cmd_td, "broomstick": cmd_broomstick,
+                       "calibrate": cmd_calibrate, "map": cmd_map,
+                       "uncertainty": cmd_uncertainty}[args.command](args, out)
+    except InputError as exc:  # one bounded line (`say`); what libraries said on the way is dropped with it
+        say(f"detf: error: {exc}")
         return 2
     except OSError as exc:  # writing --out: a disk full, a path that changed since the check
-        print(f"detf: error: {exc.strerror or exc.__class__.__name__}: {str(exc.filename)[:200]!r}", file=sys.stderr)
+        say(f"detf: error: {exc.strerror or exc.__class__.__name__}: {str(exc.filename)[:200]!r}")
         return 2
     except RecursionError:
-        print("detf: error: the input nests too deeply", file=sys.stderr)
+        say("detf: error: the input nests too deeply")
         return 2
     except MemoryError:
-        print("detf: error: out of memory (the input asks for more than this machine has)", file=sys.stderr)
+        say("detf: error: out of memory (the input asks for more than this machine has)")
         return 2
     except KeyboardInterrupt:
-        print("detf: interrupted", file=sys.stderr)
+        say("detf: interrupted")
         return 130
     except Exception as exc:  # an internal error: say so plainly, exit 1
-        print(f"detf: internal error: {exc.__class__.__name__}: {exc}", file=sys.stderr)
+        say(f"detf: internal error: {exc.__class__.__name__}: {exc}")
         return 1
+    if library_notes:
+        summary["notes"] = list(dict.fromkeys(list(summary.get("notes", [])) + library_notes))
     try:
         text = json.dumps(summary, indent=2, default=float, allow_nan=False)
     except ValueError:
-        print("detf: internal error: the results contain NaN or infinity", file=sys.stderr)
+        say("detf: internal error: the results contain NaN or infinity")
         return 1
     sys.stdout.write(text)
     print()

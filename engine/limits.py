@@ -93,3 +93,22 @@ def check_study(runs: int, samples_per_run: int, what: str = "--values") -> None
         raise InputError(f"{what}: {runs:,} runs of {samples_per_run:,} samples would hold about "
                          f"{size / 2**20:,.0f} MB; the limit is {MAX_STUDY_BYTES // 2**20} MB (sample less "
                          f"often or sweep fewer values)")
+
+
+# ------------------------------------------------------------------------------------------------ calibration
+# A friction fit (engine.calibrate) computes the soft-string hookload at every distinct measured bit depth in
+# every measured mode, once per model evaluation, and a fit makes about ten evaluations (Gauss-Newton with a
+# forward-difference Jacobian, steps halved until the misfit falls; a few hundred at worst). One hookload
+# costs about 6 ms on the study case (4 134 m of string in 2 m steps), so 20 000 measured depths took more
+# than 300 s. 800 hookloads per evaluation (e.g. 400 depths tripping out and 400 tripping in: a reading
+# every 10 m of a 4 km well each way, more than a trip sheet holds) fit in about 30 s on the study case.
+MAX_FIT_HOOKLOADS = 800  # model hookloads per evaluation of a fit: distinct bit depths x modes
+
+
+def check_fit(depths: int, modes: int, what: str = "measured hookloads") -> None:
+    """Refuse a friction fit whose model evaluations would each need more than MAX_FIT_HOOKLOADS
+    soft-string hookloads (`depths` distinct bit depths x `modes` modes), before any is computed."""
+    if depths * modes > MAX_FIT_HOOKLOADS:
+        raise InputError(f"{what}: {depths:,} distinct bit depths x {modes} mode(s) would need {depths * modes:,} "
+                         f"model hookloads per fit step; the limit is {MAX_FIT_HOOKLOADS:,} (thin the readings: "
+                         f"keep about one in {-(-depths * modes // MAX_FIT_HOOKLOADS)}, e.g. one per stand)")

@@ -407,6 +407,35 @@ def tool_hookload(case: Case, baseline: Run | None = None) -> float | None:
     return baseline.hookload if baseline is not None else build_model(case, False).hookload
 
 
+def check_runs(runs, cancel=None) -> None:
+    """Refuse a set of runs before any of them starts if one is above `engine.limits` (mesh nodes, node-steps,
+    samples, memory), with the message naming the limit and the input. `runs`: (case, with_tool, hookload in N
+    or None) for each run, as the runner will make it.
+
+    Each distinct run's model is built now, as the runner builds it, which checks it the same way
+    (`_model_at`: `limits.check_mesh`, `limits.check_run`): about 10 ms a run on the study case, against seconds
+    to minutes for the run itself. Without it a run was checked only when it was planned, so a tool run above
+    the limits was refused after its baseline had run (22 s of CPU on a probe's case), and one batch of a sweep
+    was refused while the others went on computing. A coarse companion (half the nodes, at least the time
+    step) costs less than its run in every limit and is not checked apart. Setting `cancel` (a
+    threading.Event) raises Cancelled between runs."""
+    seen = set()
+    for case, with_tool, hookload in runs:
+        if cancel is not None and cancel.is_set():
+            raise Cancelled()
+        key = (id(case), bool(with_tool), hookload)  # the same case object twice: one check (`runs` holds them)
+        if key not in seen:
+            seen.add(key)
+            build_model(case, with_tool, hookload=hookload)
+
+
+def check_detf(case: Case, baseline: Run | None = None) -> None:
+    """`check_runs` for a DETF of `case`: its tool run (holding the hookload the case's DETF basis gives it)
+    and, unless `baseline` is given, its baseline; call before the first of them starts."""
+    runs = [] if baseline is not None else [(case, False, None)]
+    check_runs(runs + [(case, True, tool_hookload(case, baseline))])
+
+
 def baseline_key(case: Case) -> str:
     """Cases with equal keys have the same baseline: everything but the oscillator section, and the mesh (its
     element length follows the tool's frequency; a baseline must share its tool run's mesh)."""
@@ -425,6 +454,8 @@ def detf(case: Case, baseline: Run | None = None, progress=None, cancel=None, di
     case.require_oscillator("DETF")
     runs = 1 if baseline is not None else 2  # progress spans the runs actually made
     if diagnostics and case.numerics.fixed:
+        check_detf(case, baseline)  # the runs go one after the other: check both before the first
+
         def part(i):
             return None if progress is None else (lambda f: progress((i + f) / runs))
 
@@ -565,6 +596,10 @@ def detf_runs(cases: list[Case], executor=None, progress=None, cancel=None, base
         r = runner.RunRequest(c.document, True, ("tool", i), companion=error_estimate,
                               hookload=tool_hookload(c, have[bk]))
         groups[bk].append(r) if bk in groups else loose.append([r])
+    # Every run is checked against the limits here, before any batch starts: the batches run apart (threads,
+    # a cluster), and one refused inside a batch would leave the others computing.
+    check_runs([(needed[r.tag[1]] if r.tag[0] == "baseline" else cases[r.tag[1]], r.with_tool, r.hookload)
+                for g in list(groups.values()) + loose for r in g], cancel)
     if executor is None:
         executor = LocalThreads(workers)
     # In this process the runner can take callbacks (per-run results, seconds as simulated, cancel inside a
