@@ -1,6 +1,7 @@
 """Design map and uncertainty: DETF over placement × a second parameter as a heat map (quarter-wave lines as
 curves, best cell and robust region marked), and the P10–P90 band around the placement curve — run here or
-on a dask cluster (scheduler address in the settings, default $DETF_SCHEDULER).
+on one of the dask clusters the server's operator configured (`engine.clusters.configured`: the page picks
+a name, never an address, since a dask client unpickles what its cluster sends).
 
     heat_map(dmap, system, backend)      pure plot functions (HoloViews), for the view and the exports
     band(unc, system, backend)
@@ -10,7 +11,6 @@ from __future__ import annotations
 
 import io
 import os
-import threading
 
 import holoviews as hv
 import numpy as np
@@ -24,6 +24,7 @@ from dashboard.oscillator_view import SweepSettings
 from dashboard.common import ExportBar, Live, Text
 from dashboard.state import QUANTITIES, SWEEPABLE
 from dashboard.text import plain
+from engine.clusters import THIS_MACHINE
 from engine.errors import InputError
 
 PLACEMENT = "oscillator.distance_from_bit"
@@ -145,27 +146,24 @@ def band_frame(unc, system) -> pd.DataFrame:
 
 
 # ------------------------------------------------------------------------------------------- where runs go
-_EXECUTORS: dict = {}
-_EXECUTORS_LOCK = threading.Lock()
+def clusters_offered() -> dict:
+    """{name: spec} the server's operator allows (read at each session: $DETF_SCHEDULER, $DETF_SCHEDULERS,
+    `panel serve dashboard --args --scheduler name=address`)."""
+    import sys
+
+    from engine.clusters import configured
+
+    return configured(os.environ, sys.argv[1:])
 
 
-def executor_for(spec: str):
-    """The executor for a scheduler spec ('' = this machine's threads), one per spec for the whole server
-    (a dask Client is a connection worth keeping; 'local' starts one LocalCluster on first use). InputError
-    if the scheduler cannot be reached."""
-    from engine.executors import executor_from
+def canonical_or_none(spec: str):
+    """The canonical form of a configured spec, or None if it does not parse (then it is not offered)."""
+    from engine.clusters import canonical
 
-    spec = (spec or "").strip()
-    if spec.lower() in ("", "threads", "none"):
+    try:
+        return canonical(spec)
+    except InputError:
         return None
-    with _EXECUTORS_LOCK:
-        ex = _EXECUTORS.get(spec)
-        if ex is not None and ex.client.status not in ("running", "connecting"):
-            _EXECUTORS.pop(spec).close()
-            ex = None
-        if ex is None:
-            ex = _EXECUTORS[spec] = executor_from(spec)
-        return ex
 
 
 class _Results(param.Parameterized):
@@ -203,7 +201,7 @@ class _Export(ExportBar):
     def _bytes(self):
         try:
             if self.fmt == "csv":
-                data = self._frame().to_csv(index=False).encode()
+                data = exports.csv_bytes(self._frame())
             elif self.fmt in ("png", "svg"):
                 exports._load_matplotlib()  # before the figure is built: its matplotlib options must exist
                 data = exports.render(self._figure("matplotlib"), self.fmt)
@@ -219,16 +217,17 @@ class _Export(ExportBar):
 class MapView(pn.viewable.Viewer):
     """The "Design map & uncertainty" tab."""
 
-    scheduler = param.String(default="", doc="Where runs go: a dask scheduler address (tcp://10.0.0.5:8786), "
-                                             "'local' (a dask cluster of this machine's cores), or blank for this "
-                                             "machine's threads. Default: $DETF_SCHEDULER.")
+    scheduler = param.Selector(default=THIS_MACHINE, objects=[THIS_MACHINE],
+                               doc="Where runs go: this machine's threads, or a dask cluster the server's operator "
+                                   "configured (by name). Default: $DETF_SCHEDULER's cluster when it is set.")
     vary = param.String(default=DEFAULT_VARY, doc="Uncertain inputs, KEY=LOW:HIGH separated by ';' (units "
                                                   "allowed; bare numbers SI), each uniform on its range.")
     samples = param.Integer(default=16, bounds=(2, 512), doc="Latin-hypercube samples (each a placement sweep).")
     seed = param.Integer(default=1, bounds=(0, 2**31 - 1), doc="Random seed: the same seed repeats the sample.")
 
     def __init__(self, session, **params):
-        super().__init__(scheduler=os.environ.get("DETF_SCHEDULER", ""), **params)
+        super().__init__(**params)
+        self.clusters = {THIS_MACHINE: "threads"}
         self.session = session
         self.results = _Results(session)
         self.runner = runs.Runner(self.results)
@@ -254,6 +253,14 @@ class MapView(pn.viewable.Viewer):
         self.cancel_button.on_click(lambda e: self.runner.cancel())
         self.results.param.watch(self._refresh, ["design_map", "uncertainty"])
         session.param.watch(self._refresh, ["units"])
+        self.offer(clusters_offered(), canonical_or_none(os.environ.get("DETF_SCHEDULER", "")))
+
+    def offer(self, clusters: dict, default: str | None = None) -> None:
+        """Offer these clusters ({name: canonical spec}, from `engine.clusters.configured`) in the select, and
+        pick the one whose spec is `default` (else this machine)."""
+        self.clusters = dict(clusters)
+        self.param.scheduler.objects = list(self.clusters)
+        self.scheduler = next((n for n, spec in self.clusters.items() if spec == default), THIS_MACHINE)
 
     # ------------------------------------------------------------------ where runs go
     @param.depends("scheduler", watch=True)
@@ -261,12 +268,12 @@ class MapView(pn.viewable.Viewer):
         self.where.object = self._where()
 
     def _where(self, executor=None) -> str:
-        spec = self.scheduler.strip()
+        spec = self.clusters.get(self.scheduler, "threads")
         if executor is not None:
             text = executor.describe()
-        elif not spec or spec.lower() in ("threads", "none"):
+        elif spec == "threads":
             text = f"this machine ({os.cpu_count()} threads)"
-        elif spec.lower() == "local":
+        elif spec == "local":
             text = "a dask cluster of this machine's cores (started at the first run)"
         else:
             text = f"dask scheduler {spec} (connected at the first run)"
@@ -274,15 +281,21 @@ class MapView(pn.viewable.Viewer):
 
     # ------------------------------------------------------------------ actions
     def _start(self, label, result_name, compute, n_runs, blocking):
-        spec = self.scheduler
+        from engine.clusters import shared
 
-        def job(progress, cancel):
-            executor = executor_for(spec)  # InputError (unreachable) -> the runner's message, results kept
+        spec = self.clusters.get(self.scheduler, "threads")  # a configured name only: the Selector holds no other
+        where = {}
+
+        def connect(cancel):
+            # Before the run takes a compute slot: a slow or silent scheduler (≤ 5 s) holds no slot meanwhile.
+            where["executor"] = executor = shared(spec)  # InputError -> the runner's message, results kept
             text = self._where(executor)
             self.runner._post(lambda: setattr(self.where, "object", text))
-            return compute(executor, lambda d, t, m: progress(d, t), cancel)
 
-        return self.runner.start([runs.Job(label, result_name, job, n_runs)], blocking=blocking)
+        def job(progress, cancel):
+            return compute(where["executor"], lambda d, t, m: progress(d, t), cancel)
+
+        return self.runner.start([runs.Job(label, result_name, job, n_runs, before=connect)], blocking=blocking)
 
     def run_map(self, blocking: bool = False) -> bool:
         from engine.designmap import design_map
@@ -364,8 +377,8 @@ class MapView(pn.viewable.Viewer):
             return pn.widgets.IntInput.from_param(p, width=80, label="Points", css_classes=[f"detf-{p.owner._prefix}-count"])
         settings = pn.Column(
             pn.pane.Markdown("#### Where runs go", margin=(0, 10)),
-            pn.widgets.TextInput.from_param(self.param.scheduler, label="Dask scheduler (blank: this machine)",
-                                            placeholder="tcp://10.0.0.5:8786 or local", css_classes=["detf-scheduler"]),
+            pn.widgets.Select.from_param(self.param.scheduler, label="Runs go to (clusters the server offers)",
+                                         css_classes=["detf-scheduler"]),
             self.where,
             pn.pane.Markdown("#### Placement (both studies)", margin=(0, 10)),
             pn.Row(num(x.param.start), num(x.param.stop), count(x.param.count)),
@@ -381,7 +394,8 @@ class MapView(pn.viewable.Viewer):
             self.unc_button,
             pn.Row(self.cancel_button),
             pn.indicators.Progress(value=self.runner.param.progress, max=100, sizing_mode="stretch_width", height=14),
-            Text(self.runner.param.status, margin=(0, 10), css_classes=["detf-map-status"]),
+            # The runner's status quotes user text (a failed run's message): shown as text, never as markup.
+            Text(self.runner.param.status.rx.pipe(plain), margin=(0, 10), css_classes=["detf-map-status"]),
             width=380)
         plotscol = pn.Column(
             self.summary,

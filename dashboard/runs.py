@@ -255,6 +255,9 @@ class Job:
     # compute then takes on_result=callback(row) too (a sweep's points as they finish).
     partial: Callable | None = None
     seconds: float = 0.0
+    # before(cancel): set-up that must not hold a compute slot (connecting to a cluster), run in the run's
+    # thread before the run queues for one; an InputError there fails the run like one from compute.
+    before: Callable | None = None
 
 
 def detf_job(case: Case) -> Job:
@@ -430,6 +433,9 @@ class Runner(param.Parameterized):
             text = (f"Waiting for a free compute slot: place {n} in the queue "
                     f"(the server runs {self.queue.slots} at a time).")
             self._post(lambda: self._progress(cancel, None, text))
+        for job in jobs:
+            if job.before is not None and not self._attempt(job, lambda job=job: job.before(cancel)):
+                return
         try:
             if not cached:
                 self.queue.acquire(cancel, place)
@@ -468,24 +474,18 @@ class Runner(param.Parameterized):
                     rows.append(row)
                     self._post_partial(cancel, staged, case, job, rows, throttle=True)
                 kwargs["on_result"] = on_result
-            try:
-                if cancel.is_set():
-                    raise study.Cancelled()
+            out = {}
+
+            def compute(job=job, kwargs=kwargs, borrowed=borrowed):
                 try:
-                    result = job.compute(progress, cancel, **kwargs)
+                    if cancel.is_set():
+                        raise study.Cancelled()
+                    out["result"] = job.compute(progress, cancel, **kwargs)
                 finally:
                     self.queue.release(borrowed)
-            except study.Cancelled:
-                self._finish("warning", "Run cancelled: previous results kept.")
+            if not self._attempt(job, compute):
                 return
-            except (InputError, ValueError) as exc:
-                self._finish("danger", f"Run failed ({job.label}): {exc}. Previous results kept.")
-                return
-            except Exception as exc:  # the server must keep serving whatever the engine does
-                log.exception("run failed")
-                self._finish("danger", f"Run failed ({job.label}): unexpected {type(exc).__name__}: {exc}. "
-                                       "Previous results kept.")
-                return
+            result = out["result"]
             done_before += job.seconds
             staged.update(result if job.result_name is None else {job.result_name: result})
             if i + 1 < len(jobs):
@@ -493,6 +493,21 @@ class Runner(param.Parameterized):
         elapsed = time.perf_counter() - t0
         self._finish("success", f"Done in {elapsed:.1f} s" + (" (from cache)" if cached else "") + ".",
                      results=staged, case=case)
+
+    def _attempt(self, job: Job, fn) -> bool:
+        """fn() for `job`; on a cancel or an error, the run's end message (previous results kept) and False."""
+        try:
+            fn()
+            return True
+        except study.Cancelled:
+            self._finish("warning", "Run cancelled: previous results kept.")
+        except (InputError, ValueError) as exc:
+            self._finish("danger", f"Run failed ({job.label}): {exc}. Previous results kept.")
+        except Exception as exc:  # the server must keep serving whatever the engine does
+            log.exception("run failed")
+            self._finish("danger", f"Run failed ({job.label}): unexpected {type(exc).__name__}: {exc}. "
+                                   "Previous results kept.")
+        return False
 
     PARTIAL_INTERVAL_S = 0.3  # a streaming sweep redraws at most this often (the last points come with its end)
 

@@ -10,6 +10,7 @@ import contextlib
 import json
 import logging
 import math
+import os
 import sys
 import warnings
 
@@ -349,6 +350,15 @@ def _recommendation_text(rec: dict, system: str, series) -> str:
     return f"{head}. {text}"
 
 
+def check_scheduler(args) -> None:
+    """--scheduler (or $DETF_SCHEDULER) checked before the case is read: a bad address is one line, exit 2."""
+    from engine.clusters import ENV_VAR, canonical
+
+    if hasattr(args, "scheduler"):
+        canonical(os.environ.get(ENV_VAR, "") if args.scheduler is None else args.scheduler,
+                  "--scheduler" if args.scheduler is not None else f"${ENV_VAR}")
+
+
 @contextlib.contextmanager
 def executor_for(args):
     """The executor --scheduler (or DETF_SCHEDULER) names, closed afterwards; None = this machine's threads."""
@@ -630,8 +640,10 @@ def parser() -> argparse.ArgumentParser:
     w.add_argument("--series", help="KEY=v1,v2: one curve per value of a second parameter")
     w.add_argument("--workers", type=int, default=None,
                    help="parallel batches of runs (default: the machine's cores)")
-    scheduler_help = ("where runs go: a dask scheduler address (tcp://10.0.0.5:8786), 'local' (a dask cluster "
-                      "of this machine's cores) or 'threads'; default $DETF_SCHEDULER, else this machine's threads")
+    scheduler_help = ("where runs go: a dask scheduler address (tcp://HOST:PORT, or tls://HOST:PORT with the "
+                      "certificates in the dask config), 'local' (a dask cluster of this machine's cores) or "
+                      "'threads'; default $DETF_SCHEDULER, else this machine's threads. Connect only to a "
+                      "cluster you trust: a dask client runs what its cluster sends")
     w.add_argument("--scheduler", help=scheduler_help)
     m = sub.add_parser("map", help="DETF over a grid of two parameters (e.g. placement x frequency)")
     common(m)
@@ -760,6 +772,7 @@ def main(argv=None) -> int:
     out = Output(args.units)
     try:
         check_output_paths(args)
+        check_scheduler(args)
         with library_messages() as library_notes:
             summary = {"simulate": cmd_simulate, "sweep": cmd_sweep, "td": cmd_td, "broomstick": cmd_broomstick,
                        "calibrate": cmd_calibrate, "map": cmd_map,

@@ -81,6 +81,10 @@ def design_map(case: Case, x_key: str, x_values, y_key: str, y_values, executor=
     (±1 step on both axes) keeps the highest worst-case DETF — a choice that small shifts of the peaks or of
     the operating point do not spoil — with that neighbourhood's extent and its minimum.
     """
+    from engine.uq import check_work
+
+    check_work(case, len(list(x_values)) * len(list(y_values)), f"map {len(list(x_values))} × "
+               f"{len(list(y_values))} cells")
     result = study.sweep(case, x_key, x_values, series=(y_key, list(y_values)), progress=progress, cancel=cancel,
                          baselines=baselines, executor=executor)
     t = result.table

@@ -10,8 +10,11 @@ setting the `threading.Event` `cancel` cancels what has not run yet and raises `
     LocalExecutor(workers)      threads of this process (the Numba kernels release the GIL)
     DaskExecutor(client)        one dask task per batch; a worker that dies has its tasks re-run elsewhere
     executor_from(spec)         None / "" / "threads" -> None (the caller's local default), "local" -> a
-                                LocalCluster of this machine's cores, "tcp://host:8786" -> that scheduler;
-                                spec None reads the DETF_SCHEDULER environment variable
+                                LocalCluster of this machine's cores, "tcp://host:8786" -> that scheduler
+                                (checked by `clusters.parse_address`); spec None reads $DETF_SCHEDULER
+
+Who may choose the scheduler, and the process-wide connections the dashboard shares, are in
+`engine.clusters`.
 
 A task should take seconds, not milliseconds: dask's per-task overhead is ~1 ms on the scheduler and more
 seen from the caller, so `study.detf_runs` packs several runs into each batch. The batch function is
@@ -20,14 +23,18 @@ seen from the caller, so `study.detf_runs` packs several runs into each batch. T
 from __future__ import annotations
 
 import os
+import threading
 import time
+import uuid
+
 from distributed import WorkerPlugin  # a declared dependency; loaded only where executors are used
 
 from engine.errors import InputError
 
-ENV_VAR = "DETF_SCHEDULER"
-CONNECT_TIMEOUT = 5.0  # s to reach a scheduler before we call it unreachable
+from engine.clusters import CONNECT_TIMEOUT, ENV_VAR, canonical, connect  # noqa: F401  (ENV_VAR re-exported)
+
 POLL = 0.1  # s between checks of the cancel event while waiting for results
+CANCEL_POLL = 0.25  # s between a worker's looks at its study's cancel event (Cancel stops a batch within ~1 s)
 
 
 from engine.runner import RunRequest, run_batch  # noqa: E402  (re-exported: what a batch is made of)
@@ -90,10 +97,12 @@ class DaskExecutor:
     `timeout` seconds.
     """
 
-    def __init__(self, client, timeout: float = CONNECT_TIMEOUT, cluster=None):
-        self._own = not hasattr(client, "submit")
+    def __init__(self, client, timeout: float = CONNECT_TIMEOUT, cluster=None, own: bool | None = None):
+        # An address is connected here and the client is ours to close; a Client given is the caller's
+        # unless `own` says otherwise.
+        self._own = (not hasattr(client, "submit")) if own is None else own
         self.cluster = cluster
-        self.client = connect(client, timeout) if self._own else client
+        self.client = connect(client, timeout) if not hasattr(client, "submit") else client
         self.address = self.client.scheduler.address if self.client.scheduler else str(client)
         self._warmed = False
 
@@ -130,7 +139,12 @@ class DaskExecutor:
         if isinstance(first, RunRequest) or hasattr(first, "document"):
             self.warm_up(first.document)
         # pure=False: every batch is its own task even if two are equal; the keys are unique per call.
-        futures = self.client.map(fn, batches, pure=False)
+        # Each task watches a dask Event named for this call, so Cancel stops the batches already running
+        # on the workers too, not only the queued ones (a batch can be minutes of CPU).
+        from distributed import Event
+
+        stop = Event(f"detf-cancel-{uuid.uuid4().hex}", client=self.client)
+        futures = self.client.map(watched, [fn] * len(batches), batches, [stop.name] * len(batches), pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         results = [None] * len(batches)
         ac = as_completed(futures, loop=self.client.loop)
@@ -154,7 +168,8 @@ class DaskExecutor:
                     if cancel is not None and cancel.is_set():
                         raise _cancelled()  # even if the rest came in together: a cancel is a cancel
         except BaseException:
-            self.client.cancel(futures)  # queued tasks are dropped; a running one ends on its worker
+            stop.set()  # running batches stop at their next check (within CANCEL_POLL + a chunk)
+            self.client.cancel(futures)  # queued tasks are dropped
             raise
         finally:
             del futures, ac
@@ -173,23 +188,35 @@ class DaskExecutor:
         self.close()
 
 
-def connect(address: str, timeout: float = CONNECT_TIMEOUT):
-    """A Client for the scheduler at `address`; InputError (naming it) if it cannot be reached in time."""
+def watched(fn, batch, event_name: str):
+    """Run `fn(batch, cancel=...)` on a dask worker, its cancel set once the dask Event `event_name` is: a
+    thread on the worker looks every CANCEL_POLL s, so a cancelled study frees the worker within about 1 s.
+    A batch function without a `cancel` argument is called as fn(batch) and runs to its end."""
+    import inspect
+
+    from distributed import Event, get_client
+
+    if "cancel" not in inspect.signature(fn).parameters:
+        return fn(batch)
+
+    cancel, finished = threading.Event(), threading.Event()
+    # The worker's client, taken here in the task's thread: an Event made in the watching thread would find none.
+    remote = Event(event_name, client=get_client())
+
+    def watch():
+        while not finished.is_set():
+            try:
+                if remote.wait(CANCEL_POLL):
+                    cancel.set()
+                    return
+            except Exception:  # the scheduler went away: the task is lost anyway, the run goes on
+                finished.wait(CANCEL_POLL)
+
+    threading.Thread(target=watch, daemon=True, name="detf-cancel-watch").start()
     try:
-        from distributed import Client
-    except ImportError:  # declared dependency; say so plainly if an old install lacks it
-        raise InputError("--scheduler: dask.distributed is not installed (pip install 'dask[distributed]')") \
-            from None
-    address = str(address).strip()
-    if "://" not in address:
-        address = f"tcp://{address}"
-    try:
-        return Client(address, timeout=timeout, set_as_default=False)
-    except (OSError, TimeoutError) as exc:
-        raise InputError(f"scheduler {address}: cannot reach a dask scheduler there within {timeout:g} s "
-                         f"({type(exc).__name__})") from None
-    except ValueError as exc:
-        raise InputError(f"scheduler {address}: not a scheduler address ({exc})") from None
+        return fn(batch, cancel=cancel)
+    finally:
+        finished.set()
 
 
 def local_cluster(workers: int | None = None, threads: int = 1):
@@ -202,13 +229,14 @@ def local_cluster(workers: int | None = None, threads: int = 1):
 
 
 def executor_from(spec: str | None = None, timeout: float = CONNECT_TIMEOUT):
-    """The executor `spec` names (see the module docstring); None means the caller's local default."""
+    """The executor `spec` names, for the caller to close (see the module docstring); None means the
+    caller's local default. A bad address is InputError naming it, before any connection is tried."""
     if spec is None:
         spec = os.environ.get(ENV_VAR, "")
-    spec = spec.strip()
-    if spec.lower() in ("", "threads", "none"):
+    spec = canonical(spec)
+    if spec == "threads":
         return None
-    if spec.lower() == "local":
+    if spec == "local":
         cluster, client = local_cluster()
         return DaskExecutor(client, cluster=cluster)
     return DaskExecutor(spec, timeout=timeout)

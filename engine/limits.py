@@ -112,3 +112,55 @@ def check_fit(depths: int, modes: int, what: str = "measured hookloads") -> None
         raise InputError(f"{what}: {depths:,} distinct bit depths x {modes} mode(s) would need {depths * modes:,} "
                          f"model hookloads per fit step; the limit is {MAX_FIT_HOOKLOADS:,} (thin the readings: "
                          f"keep about one in {-(-depths * modes // MAX_FIT_HOOKLOADS)}, e.g. one per stand)")
+
+
+# ---------------------------------------------------------------------------------------- survey and hookload files
+# Stations and measured points of the files read by engine/survey_io.py and engine/hookload_io.py. A survey is
+# not a run, but its size drives every later step: a 550 000-station survey froze the dashboard's event loop for
+# 15 s and every later edit for 36 s, and a 200 000-line file took two minutes to load. Real directional surveys
+# have at most a few thousand stations (an MWD station every 30 m of a 10 km well is about 330; a gyro run
+# listed every metre, 10 000); 10 000 stations load in the dashboard in about 0.6 s. Measured hookloads are
+# about one reading per stand and mode (about 1 100 for a 10 km well); what a fit may take is MAX_FIT_HOOKLOADS.
+# As above, the figures are this project's choices, not sourced. The readers count lines before they parse.
+MAX_SURVEY_STATIONS = 10_000  # stations of one survey (a file, or inline in a case)
+MAX_HOOKLOAD_POINTS = 2_000  # measured points (data rows) of one hookload file
+
+
+def check_survey_stations(count: int, where: str) -> None:
+    """Refuse a survey of more than MAX_SURVEY_STATIONS stations; `where` names what was counted
+    ('survey.stations', 'LAS ~ASCII section')."""
+    if count > MAX_SURVEY_STATIONS:
+        raise InputError(f"{where}: {count:,} stations or more; the limit is {MAX_SURVEY_STATIONS:,} (a real "
+                         f"survey has a few thousand at most)")
+
+
+# ------------------------------------------------------------------------------------------ a whole study's work
+# A sweep is bounded by MAX_STUDY_RUNS above; an uncertainty study is samples x placements sweeps in one, and a
+# probe's 487 samples x 40 placements at 1 500 s each (about 140 CPU-hours) was accepted and filled 2 GB before
+# anything ran. A study's runs are counted, and its node-steps estimated from one representative run, before
+# any case of it is built. MAX_STUDY_NODE_STEPS is about 1.4 core-hours of the batched kernel (~1 ns per
+# node-step on this project's 2-core test machine; minutes on a cluster): ~12 000 runs of the study case at its
+# longest (120 s: 2.1e8 node-steps each, with its baseline). It admits the README's cluster example (256
+# samples x 16 placements: 4 368 runs, 1.8e12) and refuses the probe's study by its count, and 100 samples x 16
+# placements at 1 500 s (8.4e12) by its work. The default dashboard study (16 x 8) needs ~6e10. The figures are
+# this project's choices, not sourced.
+MAX_UQ_RUNS = 5_000  # runs with the tool of one uncertainty study ((samples + 1) x placements)
+MAX_STUDY_NODE_STEPS = 5e12  # node-steps of one study, baselines included, at each run's longest
+
+
+def check_study_work(runs: int, node_steps_per_run: float, samples_per_run: int, what: str,
+                     max_runs: int = MAX_UQ_RUNS) -> None:
+    """Refuse a study of `runs` tool runs (their baselines come on top, at most as many) above `max_runs`,
+    above MAX_STUDY_NODE_STEPS in all, or whose kept results exceed MAX_STUDY_BYTES; `what` names the inputs
+    that set its size."""
+    if runs > max_runs:
+        raise InputError(f"{what}: the study needs {runs:,} runs; the limit is {max_runs:,}")
+    total = 2 * runs * node_steps_per_run  # at worst one baseline per run with the tool
+    if total > MAX_STUDY_NODE_STEPS:
+        raise InputError(f"{what}: {runs:,} runs of up to {node_steps_per_run:.3g} node-steps each (with their "
+                         f"baselines {total:.3g}) exceed the study limit of {MAX_STUDY_NODE_STEPS:.3g} "
+                         f"node-steps (fewer samples or placements, or a shorter numerics.max_duration)")
+    size = 2 * runs * samples_per_run * _BYTES_PER_SAMPLE
+    if size > MAX_STUDY_BYTES:
+        raise InputError(f"{what}: {runs:,} runs of {samples_per_run:,} samples would hold about "
+                         f"{size / 2**20:,.0f} MB; the limit is {MAX_STUDY_BYTES // 2**20} MB")

@@ -7,6 +7,7 @@ import threading
 import time
 from types import SimpleNamespace
 
+import panel as pn
 import pytest
 
 from conftest import STUDY_CASE
@@ -221,10 +222,22 @@ def test_dropper_refuses_a_claimed_huge_total_at_the_first_chunk():
     assert refused and d._file_buffer == {}
 
 
-def test_status_and_alert_are_escaped():
-    """The alert pane and the status line show user text as text: an <img onerror> in a case name is escaped."""
+XSS_PAYLOADS = ["<img src=x onerror=alert(1)>", "<script>window.__xss=21</script>", "[x](javascript:alert(1))",
+                "<a href=javascript:alert(1)>x</a>"]
+
+
+@pytest.mark.parametrize("payload", XSS_PAYLOADS)
+def test_status_and_alert_are_escaped(payload):
+    """The alert pane and the status lines (the main runner's and the Design map tab's) show user text as
+    text: an <img onerror>, a <script>, a Markdown or HTML javascript: link quoted in a message stays text
+    (the map tab's status pane showed the runner's text as Markdown: a <script> ran there)."""
     app = App()
-    app.session.notify("danger", "Case '<img src=x onerror=alert(1)>' not opened")
+    app.session.notify("danger", f"Case '{payload}' not opened")
     alert = app.main()[0]
-    assert "<img" not in alert.object and "&lt;img" in alert.object
+    assert "<" not in alert.object and "](" not in alert.object
     assert alert.object == plain(app.session.alert)
+    app.design.__panel__()  # the map tab's panes, as the page builds them
+    app.design.runner.status = f"Run failed (Design map): {payload}. Previous results kept."
+    shown = [p.object for p in app.design.__panel__().select(pn.pane.Markdown)
+             if "Previous results kept" in str(p.object)]
+    assert shown and all("<" not in t and "](" not in t for t in shown), shown

@@ -210,3 +210,48 @@ def test_cli_sweep_through_scheduler_equals_local(cluster):
     assert json.loads(local.stdout) == json.loads(remote.stdout)
     assert "note: runs go to dask scheduler tcp://127.0.0.1:" in remote.stderr
     assert "note: runs go to this machine" in local.stderr
+
+
+LONG = {"numerics.duration": 3600.0, "numerics.transient": 1.0, "numerics.element_length": 8.0}
+
+
+@pytest.mark.parametrize("kind", ["threads", "dask"])
+def test_cancel_frees_every_worker_within_a_second(quick_case, cluster, kind):
+    """Cancel during a sweep of long runs (3600 s simulated each, seconds of CPU per batch): the sweep raises
+    Cancelled and every worker is free again within 1 s of the cancel — batches already running stop too,
+    not only the queued ones (on dask a batch used to run to its end on its worker). 1 s is the issue's
+    bound; the checks poll every 0.25 s (dask) / the runner's chunk (threads), well inside it."""
+    case = quick_case.with_values(LONG)
+    cancel = threading.Event()
+    ex = LocalExecutor(2) if kind == "threads" else DaskExecutor(cluster[1])
+    raised = []
+
+    def sweep():
+        try:
+            study.sweep(case, "oscillator.distance_from_bit", [80.0, 120.0, 160.0, 200.0], executor=ex,
+                        cancel=cancel, workers=2)
+        except study.Cancelled:
+            raised.append(time.monotonic())
+
+    t = threading.Thread(target=sweep)
+    t.start()
+    time.sleep(4.0)  # the batches are running (each takes far longer than this)
+    assert t.is_alive(), "the runs ended before the cancel: make them longer"
+    cancelled_at = time.monotonic()
+    cancel.set()
+    t.join(5)
+    assert raised and raised[0] - cancelled_at < 1.0, "map_batches did not raise Cancelled within 1 s"
+    if kind == "threads":
+        def busy():
+            return [th for th in threading.enumerate() if th.name.startswith("ThreadPoolExecutor")]
+        while busy() and time.monotonic() - cancelled_at < 3.0:
+            time.sleep(0.05)
+        assert not busy() or time.monotonic() - cancelled_at < 1.0
+        freed = time.monotonic() - cancelled_at
+    else:
+        client = cluster[1]
+        workers = list(client.scheduler_info()["workers"])
+        probes = [client.submit(time.monotonic, workers=[w], pure=False) for w in workers]
+        done = [p.result(timeout=30) for p in probes]  # runs when the worker's one thread is free
+        freed = max(done) - cancelled_at
+    assert freed < 1.0, f"a worker was still busy {freed:.2f} s after the cancel"

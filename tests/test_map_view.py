@@ -11,7 +11,8 @@ import pytest
 
 from dashboard import map_view
 from dashboard.app import App
-from engine import executors
+from engine import clusters, executors
+from engine.clusters import configured
 
 QUICK = {"numerics.transient": 1.0, "numerics.duration": 3.0, "numerics.element_length": 8.0}
 
@@ -22,7 +23,6 @@ def app():
     a = App()
     assert a.session.update(QUICK), a.session.alert
     m = a.design
-    m.scheduler = ""
     m.x_settings.param.update(start=75.0, stop=150.0, count=4)
     m.y_settings.param.update(key="oscillator.frequency", start=15.0, stop=20.0, count=2)
     m.samples = 3
@@ -91,12 +91,13 @@ def test_unreachable_scheduler_is_a_message_and_results_stay(app):
     m = app.design
     before = m.results.design_map
     address = f"tcp://127.0.0.1:{_free_port()}"
-    m.scheduler = address
+    m.offer(configured({"DETF_SCHEDULERS": f"gone={address}"}))
+    m.scheduler = "gone"
     assert address.replace(".", "\\.") in m.where.object or address in m.where.object
     m.run_map(blocking=True)
     assert "cannot reach a dask scheduler" in app.session.alert and address in app.session.alert
     assert m.results.design_map is before
-    m.scheduler = ""
+    m.offer(configured({}))
 
 
 def test_runs_go_to_a_dask_cluster_and_give_the_same_map(app):
@@ -107,14 +108,15 @@ def test_runs_go_to_a_dask_cluster_and_give_the_same_map(app):
     cluster, client = executors.local_cluster(workers=2)
     try:
         client.wait_for_workers(2, timeout=60)
-        m.scheduler = cluster.scheduler_address
+        m.offer(configured({"DETF_SCHEDULER": cluster.scheduler_address}), cluster.scheduler_address)
+        assert m.scheduler == cluster.scheduler_address  # the operator's $DETF_SCHEDULER is the default
         assert m.run_map(blocking=True), m.runner.status
         assert "dask scheduler tcp://127" in m.where.object and "2 worker threads" in m.where.object
         assert np.array_equal(m.results.design_map.detf, before.detf)
     finally:
-        ex = map_view._EXECUTORS.pop(cluster.scheduler_address, None)
+        ex = clusters._SHARED.pop(cluster.scheduler_address, None)
         if ex is not None:
             ex.close()
         client.close()
         cluster.close()
-        m.scheduler = ""
+        m.offer(configured({}))

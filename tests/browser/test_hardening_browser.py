@@ -8,6 +8,7 @@ where it was; a closed tab stops its run. The 8-session load test is `-m slow`.
 from __future__ import annotations
 
 import json
+import re
 import time
 from pathlib import Path
 
@@ -22,6 +23,10 @@ REPO = Path(__file__).resolve().parents[2]
 STUDY = REPO / "data" / "cases" / "study.json"
 SURVEY = REPO / "tests" / "data" / "surveys" / "mwd_contractor_m.csv"
 PAYLOAD = "<img src=x onerror=window.__xss=1>"  # no quotes, commas or parentheses: fits a CSV header
+# Each XSS test runs each of these: an event handler, a script element (Panel's HTML panes run inline scripts)
+# and javascript: links, Markdown and HTML (one only runs when clicked: the check is that no such link exists).
+PAYLOADS = [PAYLOAD, "<script>window.__xss=2</script>", "[x](javascript:window.__xss=3)",
+            "<a href=javascript:window.__xss=4>x</a>"]
 SURVEY_DROPPER = ".detf-survey-dropper input.filepond--browser"
 CASE_DROPPER = ".detf-case-dropper input.filepond--browser"
 
@@ -33,7 +38,10 @@ def watch_xss(page):
 
 
 def xss_ran(page) -> bool:
-    return bool(page.evaluate("window.__xss || 0")) or bool(page.detf_dialogs)
+    """A payload ran (window.__xss set, a dialog), or left a javascript: link or a script of its own."""
+    return (bool(page.evaluate("window.__xss || 0")) or bool(page.detf_dialogs)
+            or page.locator("a[href^='javascript' i]").count() > 0
+            or page.locator("script", has_text="__xss").count() > 0)
 
 
 def inline_study_case() -> dict:
@@ -43,9 +51,11 @@ def inline_study_case() -> dict:
     return load_case(STUDY).document
 
 
-def test_xss_payloads_run_nowhere(page, server_url, tmp_path):
-    """<img onerror> as the case name, a component name, a survey header and data cell, an uploaded file name
+@pytest.mark.parametrize("payload", PAYLOADS, ids=["img-onerror", "script", "markdown-js-link", "html-js-link"])
+def test_xss_payloads_run_nowhere(page, server_url, tmp_path, payload):
+    """The payload as the case name, a component name, a survey header and data cell, an uploaded file name
     and text typed in a number box: each shows as text (the alert/notes say so) and never runs."""
+    PAYLOAD = payload  # noqa: N806  (the module's name for it, kept so the steps read as before)
     watch_xss(page)
     open_app(page, server_url)
     doc = inline_study_case()
@@ -54,21 +64,24 @@ def test_xss_payloads_run_nowhere(page, server_url, tmp_path):
     case = tmp_path / "case.json"
     case.write_text(json.dumps(doc))
     page.locator(CASE_DROPPER).set_input_files(str(case))
-    page.get_by_text("opened: <img src=x").first.wait_for(timeout=30_000)  # shown literally
+    page.get_by_text(f"opened: {PAYLOAD[:10]}").first.wait_for(timeout=30_000)  # shown literally
     tab(page, "String")
     page.wait_for_timeout(800)
     # A survey whose header and file name carry the payload, then one whose data cell does.
     tab(page, "Trajectory")
-    header = tmp_path / f"{PAYLOAD}.csv"
+    header = tmp_path / f"{PAYLOAD.replace('/', '_')}.csv"  # a file name cannot hold '/'
     header.write_text(f"MD,Inc,Azimuth [{PAYLOAD}]\n0,0,0\n1000,30,45\n4200,90,45\n")
     page.locator(SURVEY_DROPPER).set_input_files(str(header))
-    page.get_by_text("loaded: 3 stations").first.wait_for(timeout=30_000)
-    page.get_by_text("What the reader found").first.click()
-    page.wait_for_timeout(500)
+    # The reader takes 'Azimuth [unit]' as the azimuth column unless the unit holds a '/' (a closing tag
+    # does): then the file is refused, the message quoting the header; either way the payload is shown.
+    page.get_by_text(re.compile(r"loaded: 3 stations|'.*\.csv' refused")).first.wait_for(timeout=30_000)
+    if "/" not in PAYLOAD:
+        page.get_by_text("What the reader found").first.click()
+        page.wait_for_timeout(500)
     cell = tmp_path / "cell.csv"
     cell.write_text(f"MD,Inc,Azi\n0,0,0\n1000,{PAYLOAD},45\n4200,90,45\n")
     page.locator(SURVEY_DROPPER).set_input_files(str(cell))
-    page.get_by_text("refused, previous trajectory kept").first.wait_for(timeout=30_000)
+    page.get_by_text("'cell.csv' refused, previous trajectory kept").first.wait_for(timeout=30_000)
     tab(page, "Oscillator & operation")  # tabs are built on their first visit
     set_number(page, "detf-wob", PAYLOAD)
     page.get_by_text("cannot read").first.wait_for(timeout=10_000)
@@ -253,3 +266,48 @@ def test_eight_sessions_run_while_a_ninth_page_loads(browser, server_url, server
         p.context.close()
     time.sleep(60)
     assert server.rss() < 1.2 * rss0, f"server memory {server.rss() / 2**20:.0f} MB, {rss0 / 2**20:.0f} MB at the start"
+
+
+def test_no_page_action_connects_to_an_address_typed_in_it(page, server_url):
+    """The Design map tab offers only the clusters the server was started with (none here: this machine), as
+    a select; a TCP listener's address typed (with a <script>) into every text box of the tab, and forced
+    into the select's value from the page's own JavaScript, makes no connection to it, and nothing runs
+    (a dask client unpickles what its scheduler sends: an address from the page would run the page's code on
+    the server)."""
+    from test_clusters import Listener
+
+    listener = Listener()
+    try:
+        watch_xss(page)
+        page.set_default_navigation_timeout(LOAD_TIMEOUT)
+        open_app(page, server_url)
+        quick_settings(page)
+        tab(page, "Design map & uncertainty")
+        select = page.locator(".detf-scheduler select").first
+        select.wait_for()
+        assert select.evaluate("el => Array.from(el.options).map(o => o.value)") == ["this machine"]
+        payload = f"{listener.address}/<script>window.__xss=21</script>"
+        boxes = page.locator("textarea, input[type=text]")
+        filled = 0
+        for i in range(boxes.count()):
+            if boxes.nth(i).is_visible() and boxes.nth(i).is_editable():
+                boxes.nth(i).fill(payload)
+                boxes.nth(i).press("Tab")
+                filled += 1
+        assert filled >= 5  # the settings' number boxes and the uncertain-inputs box
+        select.evaluate("""(el, a) => { const o = document.createElement('option'); o.value = a; o.text = a;
+                                        el.appendChild(o); el.value = a; el.dispatchEvent(new Event('change')); }""",
+                        listener.address)
+        page.wait_for_timeout(500)
+        set_number(page, "detf-map-x-count", 3)
+        set_number(page, "detf-map-y-count", 2)
+        page.get_by_role("button", name="Run map").click()
+        page.get_by_text("Done in").wait_for(timeout=RUN_TIMEOUT)
+        page.get_by_text(re.compile(r"Runs go to:.*this machine")).first.wait_for()
+        page.get_by_role("button", name="Run uncertainty").click()
+        page.get_by_text("Uncertainty not run").first.wait_for(timeout=30_000)  # the payload as the inputs
+        page.wait_for_timeout(1000)
+        assert listener.accepted == 0, "a page action connected to an address the page gave"
+        assert not xss_ran(page), page.detf_dialogs
+    finally:
+        listener.close()
