@@ -14,7 +14,7 @@ import pandas as pd
 import panel as pn
 import param
 
-from dashboard import exports
+from dashboard import exports, uploads
 from dashboard import units as U
 from dashboard.plots import (ACCENT, BASE, DIP, GREY, PALETTE, TOOL, _frame_opts, _line, _opts, _span, _vline, decimate,
                              placeholder)
@@ -169,23 +169,39 @@ class TorqueDragView(pn.viewable.Viewer):
         return True
 
     def load_measured(self, data: bytes, filename: str) -> bool:
+        """Read measured hookloads here and now and show them; False (previous points kept) if refused.
+        The upload widget reads off the event loop instead (`_on_upload`)."""
         from engine.hookload_io import read_measured
 
         try:
             measured = read_measured(data, filename)
         except InputError as exc:
-            self.session.notify("danger", f"Measured hookloads not loaded: {exc}")
+            self._measured_refused(exc)
             return False
+        self._measured_read(filename, measured)
+        return True
+
+    def _on_upload(self, event):
+        from engine.hookload_io import read_measured
+
+        if not event.new:
+            return
+        data, filename = event.new, self.upload.filename or "hookloads.csv"
+        # Read in a worker thread (with a time limit), the result applied on the session's event loop: parsing a
+        # large file on the loop froze every user's page.
+        uploads.off_loop(lambda: read_measured(data, filename),
+                         lambda measured: self._measured_read(filename, measured), self._measured_refused)
+
+    def _measured_read(self, filename: str, measured) -> None:
         self.measured, self.fit, self.fitted = measured, None, None
         self.use_button.disabled = True
         self.fit_text.object = plain(f"{len(measured)} measured points from {filename} "
                                      f"({'; '.join(measured.notes)}).")
         self._redraw()
-        return True
 
-    def _on_upload(self, event):
-        if event.new:
-            self.load_measured(event.new, self.upload.filename or "hookloads.csv")
+    def _measured_refused(self, exc: Exception) -> None:
+        reason = str(exc) if isinstance(exc, (InputError, TimeoutError)) else f"unreadable ({type(exc).__name__})"
+        self.session.notify("danger", f"Measured hookloads not loaded, previous points kept: {reason}")
 
     def calibrate(self) -> bool:
         from engine import broomstick

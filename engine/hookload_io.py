@@ -6,6 +6,10 @@ metres (noted); a hookload without a unit is refused (klbf, kN and tonnes are al
 wrong guess is a factor of 4.4 or 10). Modes: pickup (PU, POOH, up), slackoff (SO, RIH, down), rotating
 (ROT, ROB, rotating off bottom). Every bad row is refused naming its line (text) or row (sheet), the column
 and the reason; blank lines are skipped. Output SI: m and N.
+
+The work per file is bounded like the survey reader's (its shared `check_text_lines` and `workbook_sheets`): lines
+and line length, a workbook's unzipped size and cells, and at most `MAX_HOOKLOAD_POINTS` data rows, counted
+before any number is parsed.
 """
 from __future__ import annotations
 
@@ -18,8 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from engine.errors import InputError
-from engine.survey_io import (HEADER_SCAN_LINES, _BRACKETED, _MD_FACTOR, _decode, _length_unit, _load_bytes,
-                              _norm_unit, _split_line, _text_to_float, _uses_decimal_comma)
+from engine.limits import MAX_HOOKLOAD_POINTS
+from engine.survey_io import (HEADER_SCAN_LINES, MAX_HEADER_CHARS, _BRACKETED, _MD_FACTOR, _decode, _length_unit,
+                              _load_bytes, _norm_unit, _split_line, _text_to_float, _uses_decimal_comma,
+                              check_text_lines, workbook_sheets)
 from engine.units import to_si
 
 _DEPTH_NAMES = {"bitdepth", "bitmd", "bitdepthmd", "bitmeasureddepth", "md", "measureddepth", "depth", "bitpos",
@@ -64,6 +70,8 @@ def _header(cells):
     """Column indices (depth, load, mode) and units if `cells` is a header row, else None."""
     found = {}
     for i, cell in enumerate(cells):
+        if len(str(cell)) > MAX_HEADER_CHARS:  # not a column name (and the bracket regex is quadratic in it)
+            continue
         name, unit = _name_and_unit(cell)
         for role, names in (("depth", _DEPTH_NAMES), ("load", _LOAD_NAMES), ("mode", _MODE_NAMES)):
             if role not in found and name in names:
@@ -93,18 +101,20 @@ def _depth_factor(unit: str | None, column: str, notes: list[str]) -> float:
 def _rows_of(data: bytes, name: str | None):
     """(where-word, [(number, cells)]) of the file's rows: text lines or the first sheet's rows."""
     if data.startswith(b"PK\x03\x04"):
-        import io
-
-        import openpyxl
-
+        sheets = workbook_sheets(data, "measured-hookload")
         try:
-            wb = openpyxl.load_workbook(io.BytesIO(data), read_only=True, data_only=True)
-        except Exception as exc:  # openpyxl raises many kinds for a damaged file
-            raise InputError(f"measured-hookload spreadsheet could not be opened: {exc}") from None
-        sheet = wb.worksheets[0]
-        rows = [(i + 1, list(r)) for i, r in enumerate(sheet.iter_rows(values_only=True))]
-        return f"row (sheet '{sheet.title}')", rows
-    lines = re.split(r"\r\n|\r|\n", _decode(data))
+            title, rows = next(sheets, (None, None))
+        finally:
+            sheets.close()  # the workbook is closed with its generator
+        if title is None:
+            raise InputError("measured-hookload spreadsheet has no worksheet")
+        return f"row (sheet '{title}')", rows
+    lines = check_text_lines(re.split(r"\r\n|\r|\n", _decode(data)), "measured-hookload")
+    # Counted before any line is split: at most HEADER_SCAN_LINES of them are above the header.
+    filled = sum(1 for line in lines if line)
+    if filled > MAX_HOOKLOAD_POINTS + HEADER_SCAN_LINES:
+        raise InputError(f"measured-hookload file has {filled:,} non-blank lines, so more than "
+                         f"{MAX_HOOKLOAD_POINTS:,} data rows; the limit is {MAX_HOOKLOAD_POINTS:,}")
     delimiter = None
     for line in lines[:HEADER_SCAN_LINES]:
         for d in ("\t", ";", ","):
@@ -129,11 +139,15 @@ def read_measured(source, filename: str | None = None) -> Measured:
         raise InputError(f"measured-hookload file: no header with bit depth, hookload and mode columns in the "
                          f"first {HEADER_SCAN_LINES} {word.split()[0]}s (e.g. 'Bit Depth (m), Hookload (kN), Mode')")
     cols = _header(rows[start][1])
-    notes = [f"header on {word} {rows[start][0]}"]
+    header_at = f"line {rows[start][0]}" if word == "line" else f"row {rows[start][0]}{word[3:]}"
+    notes = [f"header on {header_at}"]
     (di, du, dname), (li, lu, lname), (mi, _, mname) = cols["depth"], cols["load"], cols["mode"]
     f_depth = _depth_factor(du, dname, notes)
     f_load = _force_factor(lu, lname)
     body = [(n, c) for n, c in rows[start + 1:] if any(x is not None and str(x).strip() for x in c)]
+    if len(body) > MAX_HOOKLOAD_POINTS:  # before any number is parsed
+        raise InputError(f"measured-hookload file: {len(body):,} data rows below the header on {header_at}; "
+                         f"the limit is {MAX_HOOKLOAD_POINTS:,}")
     comma = _uses_decimal_comma([str(c[k]) for _, c in body for k in (di, li) if k < len(c) and isinstance(c[k], str)])
     depth, load, mode, where = [], [], [], []
     for n, cells in body:

@@ -15,6 +15,11 @@ gon are converted to degrees. What was found, assumed or converted is listed in
 This module only reads: it does not check the physics of the survey (MD increasing,
 inclination range, ...). Every problem with the file raises `engine.errors.InputError` whose
 message names the line (text, LAS), or the row and sheet (spreadsheet), and the column.
+
+The work per file is bounded before the numbers are parsed: bytes, lines and line length, a
+workbook's unzipped size, XML elements and cells (the MAX_* constants below), and the stations
+(`engine.limits.MAX_SURVEY_STATIONS`). The hookload reader shares `check_text_lines` and
+`workbook_sheets`.
 """
 from __future__ import annotations
 
@@ -30,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from engine.errors import InputError
+from engine.limits import MAX_SURVEY_STATIONS, check_survey_stations
 
 MAX_SURVEY_BYTES = 5 * 1024 * 1024
 HEADER_SCAN_LINES = 60  # the header must be within the first this-many lines / rows
@@ -37,8 +43,17 @@ HEADER_SCAN_LINES = 60  # the header must be within the first this-many lines / 
 # regexes backtrack quadratically on a 20 000-digit "number", which held the server for a minute.
 MAX_LINE_CHARS = 2000  # characters in one text line (survey exports use well under 200)
 MAX_FIELD_CHARS = 40  # characters in one number cell ("-12345.678901234567e+123" is 24)
+# A longer cell is not a column name ("Measured Depth (ft RKB)" is 23), so the header search skips it: its
+# bracket regexes are quadratic in a cell's length (60 lines of 2 000 '[' above a header took 17 s).
+MAX_HEADER_CHARS = 100
 MAX_LINES = 200_000  # lines of a text/LAS file, rows of a spreadsheet
 MAX_XLSX_UNPACKED = 64 * 1024 * 1024  # bytes of a workbook once unzipped (a zip bomb unpacks to GBs)
+# Spreadsheets: the unzipped size alone does not bound openpyxl, which holds a whole row in memory (one row of a
+# million empty cells is 5 KB zipped, 350 MB parsed) and pads rows to the sheet's declared <dimension>. So the
+# XML is counted before openpyxl reads it, and the rows as read. Survey exports have tens of columns.
+MAX_SHEET_COLUMNS = 256  # cells present in one spreadsheet row, and the last column read (IV)
+MAX_SHEET_CELLS = 500_000  # cells of a workbook (openpyxl reads 500 000 in about 4 s); 10 000 stations x 50 columns
+MAX_XLSX_ELEMENTS = 2_000_000  # XML elements in all parts (a cell is 2 or 3: <c>, <v>; styles, strings on top)
 
 FT_TO_M = 0.3048
 USFT_TO_M = 1200.0 / 3937.0
@@ -153,8 +168,9 @@ class _Column:
 
 
 def _parse_header_cell(index: int, value) -> _Column | None:
-    """Split a header cell such as 'Azimuth Grid ( deg )' into name key, qualifier and unit."""
-    if value is None or not str(value).strip():
+    """Split a header cell such as 'Azimuth Grid ( deg )' into name key, qualifier and unit; None if blank or
+    longer than MAX_HEADER_CHARS."""
+    if value is None or not str(value).strip() or len(str(value)) > MAX_HEADER_CHARS:
         return None
     text = " ".join(str(value).split())
     low = text.lower()
@@ -430,6 +446,8 @@ def _read_table(header_cells, header_no: int, body, preamble, loc: _Locator,
             continue
         numeric = [_looks_numeric(v) for v in values]
         if numeric[0] or sum(numeric) >= 2:
+            if len(rows) == MAX_SURVEY_STATIONS:  # before any number of the rows is parsed
+                check_survey_stations(len(rows) + 1, f"survey below the header on {header_where} (at {loc.row(n)})")
             if strict_width and any(not _is_blank(v) for v in cells[len(header_cells):]):
                 raise InputError(
                     f"{loc.row(n)}: {len(cells)} fields but the header on {header_where} has "
@@ -504,15 +522,17 @@ def _check_fields(values, cols, roles, where: str, loc: "_Locator") -> None:
 _NUMBER_CHARS = str.maketrans("", "", "0123456789.,+-eE \t\u00a0\u202f")
 
 
-def _check_lines(lines: list[str]) -> list[str]:
-    """The lines without trailing whitespace; refuses a text with too many lines or an overlong line
-    (before any regex runs over it). Trailing blanks carry nothing (a trailing tab is an empty cell)."""
+def check_text_lines(lines: list[str], what: str = "survey") -> list[str]:
+    """The lines without trailing whitespace; refuses a text with more than MAX_LINES lines or a line longer than
+    MAX_LINE_CHARS (before any regex runs over it: the header regexes are quadratic in a line's length).
+    Trailing blanks carry nothing (a trailing tab is an empty cell). `what` starts the messages ('survey',
+    'measured-hookload'). Shared by the survey and hookload readers."""
     if len(lines) > MAX_LINES:
-        raise InputError(f"survey file has {len(lines):,} lines; the limit is {MAX_LINES:,}")
+        raise InputError(f"{what} file has {len(lines):,} lines; the limit is {MAX_LINES:,}")
     lines = [line.rstrip() for line in lines]
     for i, line in enumerate(lines):
         if len(line) > MAX_LINE_CHARS:
-            raise InputError(f"survey line {i + 1} is {len(line):,} characters long; the limit is "
+            raise InputError(f"{what} line {i + 1} is {len(line):,} characters long; the limit is "
                              f"{MAX_LINE_CHARS:,}")
     return lines
 
@@ -613,8 +633,14 @@ def _find_text_header(lines: list[str]):
 
 def _read_text(text: str, notes: list[str]) -> _Raw:
     # Split on real line breaks only, so line numbers match a text editor's.
-    lines = _check_lines(re.split(r"\r\n|\r|\n", text))
+    lines = check_text_lines(re.split(r"\r\n|\r|\n", text))
     index, delimiter, header_cells = _find_text_header(lines)
+    # Counted before any line is split or parsed (200 000 stations took two minutes to load in the dashboard).
+    # HEADER_SCAN_LINES of room for a units row, rule lines and a footer; `_read_table` counts exactly.
+    below = sum(1 for line in lines[index + 1:] if line)
+    if below > MAX_SURVEY_STATIONS + HEADER_SCAN_LINES:
+        raise InputError(f"survey file has {below:,} lines below the header on survey line {index + 1}; the "
+                         f"limit is {MAX_SURVEY_STATIONS:,} stations")
     name = {"\t": "tab", ";": "semicolon", ",": "comma", None: "whitespace"}[delimiter]
     notes.append(f"header on survey line {index + 1}; {name}-separated")
     if index:
@@ -630,33 +656,20 @@ def _read_text(text: str, notes: list[str]) -> _Raw:
 
 
 def _read_excel(data: bytes, notes: list[str]) -> _Raw:
-    import openpyxl
-
-    _check_unpacked_size(data)
-    try:
-        workbook = openpyxl.load_workbook(io.BytesIO(data), read_only=True, data_only=True)
-    except Exception as exc:  # openpyxl raises many kinds for a damaged file
-        raise InputError(f"survey spreadsheet could not be opened: {str(exc)[:100]}") from None
     md_only = None
-    for sheet in workbook.worksheets:
-        rows = []
-        for r, values in enumerate(sheet.iter_rows(min_row=1, values_only=True), start=1):
-            if r > MAX_LINES:
-                raise InputError(f"survey sheet '{sheet.title}' has more than {MAX_LINES:,} rows; "
-                                 f"the limit is {MAX_LINES:,}")
-            rows.append((r, list(values)))
+    for title, rows in workbook_sheets(data, "survey"):
         for k, (r, cells) in enumerate(rows[:HEADER_SCAN_LINES]):
             found = _match_columns(cells)
             if not found.is_header:
                 if (found.md or found.md_fallback) and md_only is None:
-                    md_only = f"survey row {r} (sheet '{sheet.title}')"
+                    md_only = f"survey row {r} (sheet '{title}')"
                 continue
-            notes.append(f"sheet '{sheet.title}', header on row {r}")
+            notes.append(f"sheet '{title}', header on row {r}")
             if k:
                 notes.append(f"skipped {k} title row{'s' if k != 1 else ''}")
             preamble = [(n, " ".join(_cell_text(v) for v in c if not _is_blank(v)))
                         for n, c in rows[:k]]
-            return _read_table(cells, r, rows[k + 1:], preamble, _Locator(sheet.title), notes,
+            return _read_table(cells, r, rows[k + 1:], preamble, _Locator(title), notes,
                                strict_width=False)
     if md_only is not None:
         raise InputError(f"{md_only}: a measured-depth column but no column for inclination "
@@ -665,18 +678,129 @@ def _read_excel(data: bytes, notes: list[str]) -> _Raw:
                      f"of any sheet; expected a header such as 'MD', 'Measured Depth (ft)'")
 
 
-def _check_unpacked_size(data: bytes) -> None:
-    """Refuse a workbook whose parts unzip to more than MAX_XLSX_UNPACKED bytes (a zip bomb)."""
+def workbook_sheets(data: bytes, what: str = "survey"):
+    """Yield (sheet title, rows) for each worksheet of an XLSX/XLSM workbook, in order, reading only the cells
+    present in the file. Shared by the survey and hookload readers.
+
+    rows: [(row number from 1, cells)] for every row up to the sheet's last, cells a list of values (str,
+    int, float, bool, datetime or None) up to the row's last cell (at most MAX_SHEET_COLUMNS); a row missing
+    from the file has no cells. The sheet's declared <dimension> is ignored: openpyxl pads every row to it,
+    and 'A1:XFD5000' in a 5 KB file made 80 million cells (and a dimension smaller than the data dropped rows).
+
+    Refuses (InputError starting with `what`, naming the sheet and row) a workbook that fails `check_workbook`,
+    a sheet of more than MAX_LINES rows, a value beyond column MAX_SHEET_COLUMNS, a row holding more than
+    MAX_LINE_CHARS characters of text (as a text line) and, counting each row to its last cell as read, more
+    than MAX_SHEET_CELLS cells in all.
+    """
+    import openpyxl
+    from openpyxl.utils import get_column_letter
+
+    check_workbook(data, what)
+    try:
+        workbook = openpyxl.load_workbook(io.BytesIO(data), read_only=True, data_only=True)
+    except Exception as exc:  # openpyxl raises many kinds for a damaged file
+        raise InputError(f"{what} spreadsheet could not be opened: {str(exc)[:100]}") from None
+    cells_read = 0
+    try:
+        for sheet in workbook.worksheets:
+            sheet.reset_dimensions()  # rows as wide as their last cell present, not as the declared dimension
+            rows = []
+            try:
+                for r, values in enumerate(sheet.iter_rows(values_only=True), start=1):
+                    if r > MAX_LINES:
+                        raise InputError(f"{what} sheet '{sheet.title}' has more than {MAX_LINES:,} rows; the "
+                                         f"limit is {MAX_LINES:,}")
+                    # Counted as read, padding included: a lone cell in column XFD makes a row of 16 384.
+                    cells_read += len(values)
+                    if cells_read > MAX_SHEET_CELLS:
+                        raise InputError(f"{what} row {r} (sheet '{sheet.title}'): the workbook has more than "
+                                         f"{MAX_SHEET_CELLS:,} cells (each row counted to its last cell); the "
+                                         f"limit is {MAX_SHEET_CELLS:,}")
+                    if len(values) > MAX_SHEET_COLUMNS:
+                        extra = values[MAX_SHEET_COLUMNS:]
+                        if extra.count(None) != len(extra):  # a value out there would be lost: refuse
+                            col = MAX_SHEET_COLUMNS + 1 + next(i for i, v in enumerate(extra) if v is not None)
+                            raise InputError(f"{what} row {r} (sheet '{sheet.title}'): a value in column "
+                                             f"{get_column_letter(col)}; the reader takes columns A to "
+                                             f"{get_column_letter(MAX_SHEET_COLUMNS)} ({MAX_SHEET_COLUMNS})")
+                        values = values[:MAX_SHEET_COLUMNS]  # only empty (formatted) cells beyond
+                    # A row is read like a text line (header and preamble regexes), so its text is bounded alike.
+                    chars = sum(len(v) for v in values if isinstance(v, str))
+                    if chars > MAX_LINE_CHARS:
+                        raise InputError(f"{what} row {r} (sheet '{sheet.title}') holds {chars:,} characters of "
+                                         f"text; the limit is {MAX_LINE_CHARS:,} (as for a line of a text file)")
+                    rows.append((r, list(values)))
+            except InputError:
+                raise
+            except Exception as exc:  # openpyxl raises many kinds for a damaged sheet
+                raise InputError(f"{what} sheet '{sheet.title}' could not be read: {str(exc)[:100]}") from None
+            yield sheet.title, rows
+    finally:
+        workbook.close()  # a read-only workbook keeps its zip open until closed
+
+
+# A row or cell start tag, with or without a namespace prefix: "<c ", "<c/>", "<x:row>" (not "<cols>").
+_ROW_OR_CELL = re.compile(rb"<(?:[A-Za-z_][\w.-]*:)?(row|c)[\s/>]")
+_SCAN_CHUNK = 1 << 20  # bytes of a zip part decompressed at a time
+_TAG_NAME_CHARS = 256  # a tag cut by a chunk boundary is carried to the next chunk (if it starts this near the end)
+
+
+def check_workbook(data: bytes, what: str = "survey") -> None:
+    """Refuse an XLSX workbook before openpyxl parses it: not a zip, unzipping to more than MAX_XLSX_UNPACKED
+    bytes (a zip bomb), more than MAX_XLSX_ELEMENTS XML elements or MAX_SHEET_CELLS cells in all its parts, a
+    row of more than MAX_SHEET_COLUMNS cells, or a part of more than MAX_LINES rows. Every part is counted (a
+    worksheet may be stored under any name), streaming; the scan stops at the first limit passed.
+    `what` starts the messages ('survey', 'measured-hookload')."""
     import zipfile
+    import zlib
 
     try:
         with zipfile.ZipFile(io.BytesIO(data)) as z:
-            unpacked = sum(info.file_size for info in z.infolist())
-    except (zipfile.BadZipFile, OSError, ValueError):
-        raise InputError("survey spreadsheet could not be opened: not a valid .xlsx (zip) file") from None
-    if unpacked > MAX_XLSX_UNPACKED:
-        raise InputError(f"survey spreadsheet unpacks to {unpacked / 2**20:,.0f} MB; the limit is "
-                         f"{MAX_XLSX_UNPACKED // 2**20} MB")
+            infos = z.infolist()
+            unpacked = sum(info.file_size for info in infos)  # from the directory: nothing unpacked yet
+            if unpacked > MAX_XLSX_UNPACKED:
+                raise InputError(f"{what} spreadsheet unpacks to {unpacked / 2**20:,.0f} MB; the limit is "
+                                 f"{MAX_XLSX_UNPACKED // 2**20} MB")
+            elements = cells = 0
+            for info in infos:
+                rows = row_cells = 0
+                with z.open(info) as part:
+                    tail = b""
+                    while True:
+                        chunk = part.read(_SCAN_CHUNK)
+                        text = tail + chunk
+                        # Hold back a tag that may be cut at the chunk's end (all of it at the part's end).
+                        cut = text.rfind(b"<", max(0, len(text) - _TAG_NAME_CHARS)) if chunk else -1
+                        tail, text = (text[cut:], text[:cut]) if cut >= 0 else (b"", text)
+                        # Start tags, counted in C: every "<" but end tags, "<?xml" and "<!--" / "<![CDATA[".
+                        elements += text.count(b"<") - text.count(b"</") - text.count(b"<?") - text.count(b"<!")
+                        if elements > MAX_XLSX_ELEMENTS:
+                            raise InputError(f"{what} spreadsheet has more than {MAX_XLSX_ELEMENTS:,} XML "
+                                             f"elements; the limit is {MAX_XLSX_ELEMENTS:,}")
+                        for name in _ROW_OR_CELL.findall(text):
+                            if name == b"c":
+                                cells += 1
+                                row_cells += 1
+                                if row_cells > MAX_SHEET_COLUMNS:
+                                    raise InputError(f"{what} spreadsheet: a row of part '{info.filename[:80]}' "
+                                                     f"has more than {MAX_SHEET_COLUMNS} cells; the limit is "
+                                                     f"{MAX_SHEET_COLUMNS}")
+                            elif name == b"row":
+                                rows += 1
+                                row_cells = 0
+                                if rows > MAX_LINES:
+                                    raise InputError(f"{what} spreadsheet: part '{info.filename[:80]}' has more "
+                                                     f"than {MAX_LINES:,} rows; the limit is {MAX_LINES:,}")
+                        if cells > MAX_SHEET_CELLS:
+                            raise InputError(f"{what} spreadsheet has more than {MAX_SHEET_CELLS:,} cells; the "
+                                             f"limit is {MAX_SHEET_CELLS:,}")
+                        if not chunk:
+                            break
+    except InputError:
+        raise
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, zlib.error, NotImplementedError, EOFError, OSError,
+            ValueError, RuntimeError):  # a damaged or encrypted part, an unknown compression
+        raise InputError(f"{what} spreadsheet could not be opened: not a valid .xlsx (zip) file") from None
 
 
 # --------------------------------------------------------------------------------------------
@@ -684,16 +808,26 @@ def _check_unpacked_size(data: bytes) -> None:
 
 
 _LAS3_VERSION = re.compile(r"^\s*VERS\s*\.\s*3(\.\d*)?\s*:", re.IGNORECASE | re.MULTILINE)
+_LAS_WRAPPED = re.compile(r"^[ \t]*WRAP[ \t]*\.[ \t]*YES", re.IGNORECASE | re.MULTILINE)
 
 
 def _read_las(text: str, notes: list[str]) -> _Raw:
     import lasio
 
-    _check_lines(re.split(r"\r\n|\r|\n", text))
+    lines = check_text_lines(re.split(r"\r\n|\r|\n", text))
     # LAS 3.0 keeps surveys in their own sections (~Inclinometry_Definition / _Data) that lasio does not
     # read; it would fail on an unrelated section's line instead. Say what to do.
     if _LAS3_VERSION.search(text.split("~W", 1)[0] if "~W" in text else text[:2000]):
         raise InputError("LAS 3 survey sections are not supported; export LAS 2 or CSV")
+    # 1-based line numbers of the ~A data lines (one line per station unless WRAP is YES), counted before
+    # lasio parses them.
+    a_start = next((i for i, l in enumerate(lines) if l.lstrip().upper().startswith("~A")),
+                   None)
+    data_lines = [] if a_start is None else [
+        i + 1 for i in range(a_start + 1, len(lines))
+        if lines[i].strip() and not lines[i].lstrip().startswith("#")]
+    if not _LAS_WRAPPED.search(text.split("~A", 1)[0]):  # wrapped: a station spans lines, counted below
+        check_survey_stations(len(data_lines), "LAS ~ASCII section")
     try:
         las = lasio.read(io.StringIO(text))
     except Exception as exc:  # lasio raises many kinds for a malformed file
@@ -711,14 +845,8 @@ def _read_las(text: str, notes: list[str]) -> _Raw:
     notes.append(f"LAS curves used: MD '{mnemonics[md_col.index]}', inclination "
                  f"'{mnemonics[inc_col.index]}', azimuth '{mnemonics[azi_col.index]}'")
 
-    # 1-based line numbers of the ~A data lines (one line per station unless WRAP is YES).
-    lines = re.split(r"\r\n|\r|\n", text)
-    a_start = next((i for i, l in enumerate(lines) if l.lstrip().upper().startswith("~A")),
-                   None)
-    data_lines = [] if a_start is None else [
-        i + 1 for i in range(a_start + 1, len(lines))
-        if lines[i].strip() and not lines[i].lstrip().startswith("#")]
     n_rows = len(curves[0].data) if curves else 0
+    check_survey_stations(n_rows, "LAS ~ASCII section")
     wrapped = str(las.well["WRAP"].value).strip().upper() == "YES" if "WRAP" in las.well else False
     if wrapped or len(data_lines) != n_rows:
         data_lines = []
