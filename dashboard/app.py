@@ -122,10 +122,17 @@ class App(pn.viewable.Viewer):
         s.notify("info", "Study case restored.")
 
     def _on_case_upload(self, event):
+        from dashboard.state import read_case_upload
+        from dashboard.uploads import off_loop
+
         for name, data in list((event.new or {}).items()):
             if isinstance(data, str):  # the dropper decodes text/* uploads: the case reader wants bytes
                 data = data.encode("utf-8")
-            self.session.load_case_bytes(data, name or "case.json")
+            name = name or "case.json"
+            # Read and checked in a worker thread (a case of 10 MB is seconds of parsing), applied on the loop.
+            off_loop(lambda data=data, name=name: read_case_upload(data, name),
+                     lambda read, data=data, name=name: self.session.load_case_bytes(data, name, read),
+                     lambda exc, data=data, name=name: self.session.load_case_bytes(data, name, exc))
         if event.new:
             event.obj.value = {}  # nothing of the upload kept in the widget
 

@@ -368,39 +368,33 @@ class Session(param.Parameterized):
         stem = Path(filename).stem.strip() or "uploaded survey"
         return self.update({"name": stem})
 
-    def load_case_bytes(self, data: bytes, filename: str) -> bool:
+    def load_case_bytes(self, data: bytes, filename: str, read=None) -> bool:
         """Open a case file (the engine's JSON). Its survey must be inline: a survey 'file' is refused (an
         uploaded case must not read the server's files). Its `study` block (the sweep set-up) goes to
         `study_setup` for the sweep settings, not into the session's case: the case's content hash, and so the
-        result cache, depends on what is simulated only."""
+        result cache, depends on what is simulated only. `read`: what `read_case_upload(data, filename)`
+        returned or raised, already made in a worker thread (a large case must not hold the event loop)."""
         from dashboard.text import quote
-        from engine.case import NO_FILES, case_json
 
         filename = quote(filename, 80)
         try:
-            doc = case_json(data, filename)
+            if read is None:
+                read = read_case_upload(data, filename)
+            elif isinstance(read, Exception):
+                raise read
+            case, setup = read
+            self._accept(case)
         except InputError as exc:
-            reason = str(exc).split(": ", 1)[-1]  # without the "case file NAME: " prefix
-            self.notify("danger", f"Case {filename!r} not opened: not a JSON case file ({reason})")
+            self.notify("danger", f"Case {filename!r} not opened: {exc}")
             return False
-        setup = None
-        if isinstance(doc, dict):
-            if "oscillator" not in doc:
-                self.notify("danger", f"Case {filename!r} not opened: it has no oscillator block, and the dashboard "
-                                      "places a tool (the command line runs `detf td` on it).")
-                return False
-            doc = dict(doc)
-            raw = doc.pop("study", None)
-            if isinstance(raw, dict) and "detf_basis" in raw:
-                doc["study"] = {"detf_basis": raw["detf_basis"]}  # changes the tool run: stays in the case
-            if raw is not None:
-                try:
-                    setup = parse_study(raw)
-                except InputError as exc:
-                    self.notify("danger", f"Case {filename!r} not opened: {exc}")
-                    return False
-        if not self._set_document(doc, f"Case {filename!r}", base_dir=NO_FILES):
+        except (RecursionError, ValueError, TypeError, OverflowError) as exc:  # a hostile document
+            self.notify("danger", f"Case {filename!r} not opened: the document is malformed "
+                                  f"({exc.__class__.__name__})")
             return False
+        except TimeoutError:
+            self.notify("danger", f"Case {filename!r} not opened: reading it took too long")
+            return False
+        self.alert = ""
         self.study_setup = setup
         self.survey_source = f"case {filename}"
         self.survey_notes = [n for n in self.case.notes if "survey" in n or "column" in n]
@@ -432,3 +426,28 @@ class Session(param.Parameterized):
         """True if the result was computed for a different case than the current one."""
         c = self.result_cases.get(name)
         return c is not None and c.key != self.case.key
+
+
+def read_case_upload(data: bytes, filename: str):
+    """An uploaded case file read and checked, touching no session: (Case, study set-up or None), or
+    InputError saying why it is not opened (no JSON, no oscillator block, a bad study block, a bad case).
+    Safe to run in a worker thread; `Session.load_case_bytes` applies it."""
+    from engine.case import NO_FILES, case_json
+
+    try:
+        doc = case_json(data, filename)
+    except InputError as exc:
+        reason = str(exc).split(": ", 1)[-1]  # without the "case file NAME: " prefix
+        raise InputError(f"not a JSON case file ({reason})") from None
+    setup = None
+    if isinstance(doc, dict):
+        if "oscillator" not in doc:
+            raise InputError("it has no oscillator block, and the dashboard places a tool (the command line runs "
+                             "`detf td` on it).")
+        doc = dict(doc)
+        raw = doc.pop("study", None)
+        if isinstance(raw, dict) and "detf_basis" in raw:
+            doc["study"] = {"detf_basis": raw["detf_basis"]}  # changes the tool run: stays in the case
+        if raw is not None:
+            setup = parse_study(raw)
+    return parse_case(doc, base_dir=NO_FILES), setup

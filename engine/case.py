@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from engine import limits
 from engine.errors import InputError
 from engine.hydraulics import GEOMETRY_DEFAULTS, ToolSettings, load_catalogue, record_si, resolve_tool
 from engine.string import STEEL_E, STEEL_RHO, Component, Oscillator, insert_oscillator, lay_out
@@ -363,6 +364,7 @@ def _survey(raw, base_dir):
     rows = raw["stations"]
     if not isinstance(rows, list):
         raise InputError("survey.stations: expected a list of [md, inc, azi] rows")
+    limits.check_survey_stations(len(rows), "survey.stations")  # before the row loop: 550 000 rows took 15 s
     scale = {"ft": 0.3048, "usft": 1200 / 3937}.get(md_unit, 1.0)
     data = np.empty((len(rows), 3))
     for r, row in enumerate(rows):

@@ -176,7 +176,7 @@ def test_uploaded_case_naming_a_server_path_is_refused_revealing_nothing(ref):
     before = app.session.case
     assert not app.session.load_case_bytes(json.dumps(doc).encode(), "evil.json")
     assert app.session.case is before
-    assert app.session.alert == ("Case 'evil.json' not applied: survey.file: a case opened here must carry its "
+    assert app.session.alert == ("Case 'evil.json' not opened: survey.file: a case opened here must carry its "
                                  "survey inline ('stations'); upload the survey file in the Trajectory tab instead")
 
 

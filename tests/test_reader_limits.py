@@ -19,6 +19,7 @@ from types import SimpleNamespace
 
 import pytest
 
+from conftest import STUDY_CASE as STUDY
 from engine import hookload_io
 from engine.errors import InputError
 from engine.hookload_io import read_measured
@@ -338,3 +339,18 @@ def test_survey_upload_over_the_station_limit_keeps_the_trajectory(app):
     assert app.session.trajectory is before and app.session.alert_kind == "danger"
     assert "refused, previous trajectory kept" in app.session.alert
     assert f"the limit is {MAX_SURVEY_STATIONS:,} stations" in app.session.alert
+
+
+def test_inline_survey_of_too_many_stations_is_refused_before_its_rows_are_read():
+    """A case whose inline survey has 550 000 stations (the probe's: it froze the dashboard's loop 15 s, every
+    later edit 36 s) is refused by name, in well under a second: the count is checked before the rows."""
+    import time
+
+    from engine.case import load_case, parse_case
+
+    doc = load_case(STUDY).document
+    doc["survey"] = {"stations": [[0.0, 0.0, 0.0]] * 550_000}
+    t0 = time.monotonic()
+    with pytest.raises(InputError, match=r"survey.stations: 550,000 stations or more; the limit is 10,000"):
+        parse_case(doc)
+    assert time.monotonic() - t0 < 1.0
