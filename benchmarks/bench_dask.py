@@ -20,8 +20,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from engine.case import load_case  # noqa: E402
-from engine.designmap import design_map  # noqa: E402
-from engine.executors import DaskExecutor, local_cluster  # noqa: E402
+from engine.study.designmap import design_map  # noqa: E402
+from engine.parallel.executors import DaskExecutor, local_cluster  # noqa: E402
 
 from _machine import describe  # noqa: E402
 

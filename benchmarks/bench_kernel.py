@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from engine import dynamics, runner
+from engine.transient import dynamics, runner
 from engine.case import load_case
 from engine.jit import jit
 

@@ -5,7 +5,7 @@
 1. One dashboard Run of the study case: DETF at the placement (with the friction diagnostics, as the dashboard
    makes it) + placement sweep 75–450 m every 25 m + frequency sweep 10–25 Hz (6 values), default numerics,
    all cores, baselines shared as the dashboard does.
-   Target ≤ 2 s on 2 cores. (Accuracy against the converged answer: tests/test_accuracy.py, slow.)
+   Target ≤ 2 s on 2 cores. (Accuracy against the converged answer: tests/engine/study/test_accuracy.py, slow.)
 2. CLI placement sweep 75–450/25 (26 kN, 18 Hz), default numerics vs element 2 m / 60 s fixed (the old
    default), both with the new runner. Target ratio ≤ 0.1.
 3. Fixed numerics (element 2 m, 60 s, 16 placements + baseline): the new runner vs a kept copy of the old

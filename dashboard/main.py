@@ -2,7 +2,7 @@
 import threading
 
 from dashboard.app import build
-from engine import runner
+from engine.transient import runner
 
 # JIT warm-up once per server process (runner.warm_up returns at once after the first), off the session's
 # thread, so the first Run does not pay for compilation or the cache load.

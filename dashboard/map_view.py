@@ -1,6 +1,6 @@
 """Design map and uncertainty: DETF over placement × a second parameter as a heat map (quarter-wave lines as
 curves, best cell and robust region marked), and the P10–P90 band around the placement curve — run here or
-on one of the dask clusters the server's operator configured (`engine.clusters.configured`: the page picks
+on one of the dask clusters the server's operator configured (`engine.parallel.clusters.configured`: the page picks
 a name, never an address, since a dask client unpickles what its cluster sends).
 
     heat_map(dmap, system, backend)      pure plot functions (HoloViews), for the view and the exports
@@ -24,7 +24,7 @@ from dashboard.oscillator_view import SweepSettings
 from dashboard.common import ExportBar, Live, Text
 from dashboard.state import QUANTITIES, SWEEPABLE
 from dashboard.text import plain
-from engine.clusters import THIS_MACHINE
+from engine.parallel.clusters import THIS_MACHINE
 from engine.errors import InputError
 
 PLACEMENT = "oscillator.distance_from_bit"
@@ -151,14 +151,14 @@ def clusters_offered() -> dict:
     `panel serve dashboard --args --scheduler name=address`)."""
     import sys
 
-    from engine.clusters import configured
+    from engine.parallel.clusters import configured
 
     return configured(os.environ, sys.argv[1:])
 
 
 def canonical_or_none(spec: str):
     """The canonical form of a configured spec, or None if it does not parse (then it is not offered)."""
-    from engine.clusters import canonical
+    from engine.parallel.clusters import canonical
 
     try:
         return canonical(spec)
@@ -169,8 +169,8 @@ def canonical_or_none(spec: str):
 class _Results(param.Parameterized):
     """What the map tab's runner publishes into (the session's own results are not touched)."""
 
-    design_map = param.Parameter(default=None, doc="engine.designmap.DesignMap of the last map run.")
-    uncertainty = param.Parameter(default=None, doc="engine.uq.Uncertainty of the last uncertainty run.")
+    design_map = param.Parameter(default=None, doc="engine.study.designmap.DesignMap of the last map run.")
+    uncertainty = param.Parameter(default=None, doc="engine.study.uq.Uncertainty of the last uncertainty run.")
 
     def __init__(self, session, **params):
         super().__init__(**params)
@@ -256,7 +256,7 @@ class MapView(pn.viewable.Viewer):
         self.offer(clusters_offered(), canonical_or_none(os.environ.get("DETF_SCHEDULER", "")))
 
     def offer(self, clusters: dict, default: str | None = None) -> None:
-        """Offer these clusters ({name: canonical spec}, from `engine.clusters.configured`) in the select, and
+        """Offer these clusters ({name: canonical spec}, from `engine.parallel.clusters.configured`) in the select, and
         pick the one whose spec is `default` (else this machine)."""
         self.clusters = dict(clusters)
         self.param.scheduler.objects = list(self.clusters)
@@ -281,7 +281,7 @@ class MapView(pn.viewable.Viewer):
 
     # ------------------------------------------------------------------ actions
     def _start(self, label, result_name, compute, n_runs, blocking):
-        from engine.clusters import shared
+        from engine.parallel.clusters import shared
 
         spec = self.clusters.get(self.scheduler, "threads")  # a configured name only: the Selector holds no other
         where = {}
@@ -298,7 +298,7 @@ class MapView(pn.viewable.Viewer):
         return self.runner.start([runs.Job(label, result_name, job, n_runs, before=connect)], blocking=blocking)
 
     def run_map(self, blocking: bool = False) -> bool:
-        from engine.designmap import design_map
+        from engine.study.designmap import design_map
 
         try:
             xs, ys = self.x_settings.spec(), self.y_settings.spec()
@@ -313,7 +313,7 @@ class MapView(pn.viewable.Viewer):
                            len(xs["values"]) * len(ys["values"]) + 1, blocking)
 
     def run_uncertainty(self, blocking: bool = False) -> bool:
-        from engine.uq import parse_vary, uncertainty
+        from engine.study.uq import parse_vary, uncertainty
 
         case = self.session.case
         try:

@@ -18,7 +18,7 @@ from engine.study import MIN_DISTANCE_FROM_BIT
 def _tools_fitting(hole_diameter: float) -> tuple:
     """(name, key) of the catalogue tools that fit a hole of `hole_diameter` (m). Cached: reading the catalogue
     converts every record's units with pint (≈ 40 ms), and every edit of the case asks again."""
-    from engine.hydraulics import load_catalogue, tools_for_hole
+    from engine.well.hydraulics import load_catalogue, tools_for_hole
 
     tools = load_catalogue()
     return tuple((tools[k]["name"], k) for k in tools_for_hole(hole_diameter, tools))

@@ -323,7 +323,7 @@ class Session(param.Parameterized):
     def upload_survey(self, data: bytes, filename: str, md_unit: str | None = None, table=None) -> bool:
         """Read an uploaded survey export; on success it replaces the case's survey (bit depth kept).
         `table`: the file already read (`read_survey`, in a worker thread)."""
-        from engine.survey_io import read_survey
+        from engine.readers.surveys import read_survey
 
         from dashboard.text import quote
 

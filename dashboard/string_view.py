@@ -68,7 +68,7 @@ class StringView(pn.viewable.Viewer):
 
     def __init__(self, session, **params):
         super().__init__(**params)
-        from engine.string import load_library
+        from engine.well.string import load_library
 
         self.session = session
         self.library = load_library()
@@ -243,8 +243,8 @@ class StringView(pn.viewable.Viewer):
 
     def _totals(self) -> str:
         from engine import study
-        from engine.mud import buoyancy_factor
-        from engine.string import component_at
+        from engine.well.mud import buoyancy_factor
+        from engine.well.string import component_at
 
         case, system = self.session.case, self.session.units
         segs = study.segments_of(case, True)

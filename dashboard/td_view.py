@@ -125,8 +125,8 @@ class TorqueDragView(pn.viewable.Viewer):
         super().__init__(**params)
         self.session = session
         self.chart = None        # broomstick table (SI)
-        self.measured = None     # engine.hookload_io.Measured
-        self.fit = None          # engine.calibrate.Calibration
+        self.measured = None     # engine.readers.hookloads.Measured
+        self.fit = None          # engine.td.calibrate.Calibration
         self.fitted = None       # broomstick table at the fitted factors
         # Live: a DynamicMap fed through a Pipe, so an edit of the case updates the figures in place (a new
         # pane object per edit re-renders the whole bokeh figure on every keystroke of every tab).
@@ -156,7 +156,7 @@ class TorqueDragView(pn.viewable.Viewer):
         return parse_values(self.frictions, "dimensionless", "friction factors")
 
     def draw(self) -> bool:
-        from engine import broomstick
+        from engine.td import broomstick
 
         case = self.session.case
         try:
@@ -171,7 +171,7 @@ class TorqueDragView(pn.viewable.Viewer):
     def load_measured(self, data: bytes, filename: str) -> bool:
         """Read measured hookloads here and now and show them; False (previous points kept) if refused.
         The upload widget reads off the event loop instead (`_on_upload`)."""
-        from engine.hookload_io import read_measured
+        from engine.readers.hookloads import read_measured
 
         try:
             measured = read_measured(data, filename)
@@ -182,7 +182,7 @@ class TorqueDragView(pn.viewable.Viewer):
         return True
 
     def _on_upload(self, event):
-        from engine.hookload_io import read_measured
+        from engine.readers.hookloads import read_measured
 
         if not event.new:
             return
@@ -204,8 +204,8 @@ class TorqueDragView(pn.viewable.Viewer):
         self.session.notify("danger", f"Measured hookloads not loaded, previous points kept: {reason}")
 
     def calibrate(self) -> bool:
-        from engine import broomstick
-        from engine.calibrate import calibrate
+        from engine.td import broomstick
+        from engine.td.calibrate import calibrate
 
         if self.measured is None:
             self.session.notify("warning", "Upload measured hookloads first.")
@@ -304,7 +304,7 @@ class TorqueDragView(pn.viewable.Viewer):
         col = lambda text, dim: U.with_unit(text, dim, s)  # noqa: E731
         if name == "buckling":
             td = self.session.profile
-            from engine.buckling import STATE_NAMES
+            from engine.td.buckling import STATE_NAMES
 
             return pd.DataFrame({col("MD", "length"): td.md * fl, col("tension", "force"): td.tension * ff,
                                  col("sinusoidal buckling load", "force"): td.sinusoidal_load * ff,

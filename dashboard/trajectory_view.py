@@ -12,8 +12,8 @@ from dashboard import uploads
 from dashboard.common import ExportBar, HEADER_WRAP, Live, Text
 from dashboard.text import plain, quote
 from engine.errors import InputError
-from engine.survey_io import read_survey
-from engine.survey_io import MAX_SURVEY_BYTES
+from engine.readers.surveys import read_survey
+from engine.readers.surveys import MAX_SURVEY_BYTES
 
 ACCEPTED = [".csv", ".tsv", ".txt", ".xlsx", ".xlsm", ".las"]
 

@@ -21,9 +21,9 @@ import numpy as np
 
 from engine import limits
 from engine.errors import InputError
-from engine.hydraulics import GEOMETRY_DEFAULTS, ToolSettings, load_catalogue, record_si, resolve_tool
-from engine.string import STEEL_E, STEEL_RHO, Component, Oscillator, insert_oscillator, lay_out
-from engine.trajectory import Survey
+from engine.well.hydraulics import GEOMETRY_DEFAULTS, ToolSettings, load_catalogue, record_si, resolve_tool
+from engine.well.string import STEEL_E, STEEL_RHO, Component, Oscillator, insert_oscillator, lay_out
+from engine.well.trajectory import Survey
 from engine.units import to_si
 
 # Section -> key -> (dimension, default or REQUIRED, (low, high) bounds in SI, inclusive; None = open).
@@ -47,7 +47,7 @@ SCHEMA = {
     "oscillator": {
         "distance_from_bit": ("length", REQUIRED, (0.0, None)),
         # frequency, force_amplitude and shock_tool_stiffness: given, or from `hydraulics` / `catalogue`;
-        # the geometry: given, or from the catalogue tool, or the defaults in engine.hydraulics (reported).
+        # the geometry: given, or from the catalogue tool, or the defaults in engine.well.hydraulics (reported).
         "force_amplitude": ("force", None, (0.0, 1e6)),
         "frequency": ("frequency", None, (0.1, 200.0)),
         "shock_tool_stiffness": ("stiffness", None, (1e3, 1e11)),
@@ -68,8 +68,8 @@ SCHEMA = {
         "wob_threshold": ("force", REQUIRED, (0.0, 2e6)),
     },
     "numerics": {
-        # element_length None: from accuracy (engine.model.default_element_length). duration given: a fixed
-        # run length (transient default FIXED_TRANSIENT); None: accuracy-controlled (engine.runner), the run
+        # element_length None: from accuracy (engine.transient.model.default_element_length). duration given: a fixed
+        # run length (transient default FIXED_TRANSIENT); None: accuracy-controlled (engine.transient.runner), the run
         # stops when its mean WOB's standard error is below tolerance / √2 (so the DETF's is below tolerance),
         # between min_duration and max_duration, after a detected transient (transient given: at least that).
         "element_length": ("length", None, (0.05, 100.0)),
@@ -86,7 +86,7 @@ SCHEMA = {
         "damping": ("damping", None, (0.0, 1e6)),
     },
 }
-# oscillator.hydraulics: the tool's data-sheet reference point (engine/hydraulics.py gives the relations).
+# oscillator.hydraulics: the tool's data-sheet reference point (engine/well/hydraulics.py gives the relations).
 SCHEMA_HYDRAULICS = {
     "flow_rate_ref": ("flow_rate", None, (1e-4, 0.2)),
     "frequency_ref": ("frequency", None, (0.1, 200.0)),
@@ -120,7 +120,7 @@ SCHEMA["study"] = {"detf_basis": ("choice:static_wob,hookload", "static_wob", No
 TOP_KEYS = {"name", "description", "survey", "bit_depth", "hole", "mud", "string", "oscillator", "drilling",
             "numerics", "study"}
 # Defaults that change the physics, and so are reported when used.
-# (The tool's geometry defaults are reported by engine.hydraulics.resolve_tool, every time they are used.)
+# (The tool's geometry defaults are reported by engine.well.hydraulics.resolve_tool, every time they are used.)
 REPORTED_DEFAULTS: set = set()
 
 
@@ -158,7 +158,7 @@ class Drilling:
 
 @dataclass(frozen=True)
 class Numerics:
-    element_length: float | None  # m (None: from accuracy, engine.model.default_element_length)
+    element_length: float | None  # m (None: from accuracy, engine.transient.model.default_element_length)
     duration: float | None  # s (None: accuracy-controlled between min_duration and max_duration)
     transient: float | None  # s (None: FIXED_TRANSIENT in fixed runs, detected in accuracy-controlled ones)
     sample_interval: float  # s
@@ -167,7 +167,7 @@ class Numerics:
     bit_model: str
     contact_update: bool
     damping: float | None  # N·s/m² (None: from the mud)
-    helical_contact: bool = False  # Mitchell's contact where helically buckled (engine.buckling)
+    helical_contact: bool = False  # Mitchell's contact where helically buckled (engine.td.buckling)
     tolerance: float = 70.0  # N, target standard error of a DETF (accuracy-controlled runs)
     min_duration: float = 10.0  # s
     max_duration: float = 120.0  # s
@@ -345,7 +345,7 @@ def _component(raw, i, notes):
 
 
 def _survey(raw, base_dir):
-    from engine.survey_io import read_survey  # local: the reader pulls in pandas
+    from engine.readers.surveys import read_survey  # local: the reader pulls in pandas
 
     if not isinstance(raw, dict):
         raise InputError("survey: expected {'file': path} or {'stations': [[md, inc, azi], ...]}")

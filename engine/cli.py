@@ -352,7 +352,7 @@ def _recommendation_text(rec: dict, system: str, series) -> str:
 
 def check_scheduler(args) -> None:
     """--scheduler (or $DETF_SCHEDULER) checked before the case is read: a bad address is one line, exit 2."""
-    from engine.clusters import ENV_VAR, canonical
+    from engine.parallel.clusters import ENV_VAR, canonical
 
     if hasattr(args, "scheduler"):
         canonical(os.environ.get(ENV_VAR, "") if args.scheduler is None else args.scheduler,
@@ -362,7 +362,7 @@ def check_scheduler(args) -> None:
 @contextlib.contextmanager
 def executor_for(args):
     """The executor --scheduler (or DETF_SCHEDULER) names, closed afterwards; None = this machine's threads."""
-    from engine.executors import describe, executor_from
+    from engine.parallel.executors import describe, executor_from
 
     executor = executor_from(args.scheduler)
     print(f"note: runs go to {describe(executor)}", file=sys.stderr, flush=True)
@@ -399,7 +399,7 @@ def run_progress(done, total, what):
 def cmd_map(args, out: Output):
     import pandas as pd
 
-    from engine.designmap import design_map
+    from engine.study.designmap import design_map
 
     case = load(args)
     xk, xd, xv = parse_axis(case, args.x, "--x")
@@ -441,7 +441,7 @@ def cmd_map(args, out: Output):
 
 
 def cmd_uncertainty(args, out: Output):
-    from engine.uq import parse_vary, uncertainty
+    from engine.study.uq import parse_vary, uncertainty
 
     case = load(args)
     vary = parse_vary(case, args.vary)
@@ -511,7 +511,7 @@ def cmd_td(args, out: Output):
 
 def _add_buckling_columns(frame, td, out):
     """Issue 9: the buckling loads and state along MD (output units)."""
-    from engine.buckling import STATE_NAMES
+    from engine.td.buckling import STATE_NAMES
 
     frame[out.name("sinusoidal_buckling_load", "force")] = out.array(td.sinusoidal_load, "force")
     frame[out.name("helical_buckling_load", "force")] = out.array(td.helical_load, "force")
@@ -522,7 +522,8 @@ def _add_buckling_columns(frame, td, out):
 def _buckling_summary(case, td, mode, out):
     """Issue 9: buckled lengths and intervals, margin to helical buckling, lock-up and (slack-off) the WOB
     transfer, for the `td` JSON summary."""
-    from engine import study, wob_transfer
+    from engine import study
+    from engine.td import wob_transfer
 
     lengths = td.buckled_lengths
     summary = {
@@ -564,7 +565,7 @@ def _buckling_summary(case, td, mode, out):
 
 
 def cmd_broomstick(args, out: Output):
-    from engine import broomstick
+    from engine.td import broomstick
 
     case = load(args)
     frictions = parse_values(args.friction, "dimensionless", "--friction")
@@ -587,8 +588,8 @@ def pd_frame(columns):
 
 
 def cmd_calibrate(args, out: Output):
-    from engine.calibrate import calibrate
-    from engine.hookload_io import read_measured
+    from engine.td.calibrate import calibrate
+    from engine.readers.hookloads import read_measured
 
     case = load(args)
     measured = read_measured(args.measured)

@@ -96,7 +96,7 @@ def check_study(runs: int, samples_per_run: int, what: str = "--values") -> None
 
 
 # ------------------------------------------------------------------------------------------------ calibration
-# A friction fit (engine.calibrate) computes the soft-string hookload at every distinct measured bit depth in
+# A friction fit (engine.td.calibrate) computes the soft-string hookload at every distinct measured bit depth in
 # every measured mode, once per model evaluation, and a fit makes about ten evaluations (Gauss-Newton with a
 # forward-difference Jacobian, steps halved until the misfit falls; a few hundred at worst). One hookload
 # costs about 6 ms on the study case (4 134 m of string in 2 m steps), so 20 000 measured depths took more
@@ -115,7 +115,7 @@ def check_fit(depths: int, modes: int, what: str = "measured hookloads") -> None
 
 
 # ---------------------------------------------------------------------------------------- survey and hookload files
-# Stations and measured points of the files read by engine/survey_io.py and engine/hookload_io.py. A survey is
+# Stations and measured points of the files read by engine/readers/surveys.py and engine/readers/hookloads.py. A survey is
 # not a run, but its size drives every later step: a 550 000-station survey froze the dashboard's event loop for
 # 15 s and every later edit for 36 s, and a 200 000-line file took two minutes to load. Real directional surveys
 # have at most a few thousand stations (an MWD station every 30 m of a 10 km well is about 330; a gyro run

@@ -274,7 +274,7 @@ def test_no_page_action_connects_to_an_address_typed_in_it(page, server_url):
     into the select's value from the page's own JavaScript, makes no connection to it, and nothing runs
     (a dask client unpickles what its scheduler sends: an address from the page would run the page's code on
     the server)."""
-    from test_clusters import Listener
+    from support.network import Listener
 
     listener = Listener()
     try:

@@ -1,0 +1,118 @@
+"""Design map: DETF over a grid of two parameters (e.g. placement × frequency), with the quarter-wave lines
+per row, the best cell and the best robust region.
+
+    design_map(case, x_key, x_values, y_key, y_values, executor=None) -> DesignMap
+
+The grid is one sweep of `x_key` with one series per value of `y_key` (study.sweep), so its runs go through
+the same runner and executor as every sweep.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from engine import study
+from engine.case import Case
+
+PLACEMENT = "oscillator.distance_from_bit"
+
+
+@dataclass(frozen=True, eq=False)
+class DesignMap:
+    """DETF (N) and its standard error on the grid: arrays indexed [y, x]. `lines` (when one axis is the
+    placement) holds, per value of the other axis, the distances (m) of the ¼λ peaks and ½λ dips.
+    `best` and `robust` are dicts of SI numbers (see `design_map`)."""
+
+    x_key: str
+    y_key: str
+    x: np.ndarray
+    y: np.ndarray
+    detf: np.ndarray
+    detf_err: np.ndarray
+    lines: list | None
+    best: dict
+    robust: dict
+    notes: tuple[str, ...] = ()
+
+    def frame(self) -> pd.DataFrame:
+        """One row per cell: x, y (SI), detf_N, detf_err_N."""
+        xx, yy = np.meshgrid(self.x, self.y)
+        return pd.DataFrame({"x": xx.ravel(), "y": yy.ravel(), "detf_N": self.detf.ravel(),
+                             "detf_err_N": self.detf_err.ravel()})
+
+
+def _allowed(x_key, y_key, x, y) -> np.ndarray:
+    """Cells a recommendation may name: the tool at least MIN_DISTANCE_FROM_BIT from the bit (MWD)."""
+    ok = np.ones((len(y), len(x)), dtype=bool)
+    if x_key == PLACEMENT:
+        ok &= (x >= study.MIN_DISTANCE_FROM_BIT)[None, :]
+    if y_key == PLACEMENT:
+        ok &= (y >= study.MIN_DISTANCE_FROM_BIT)[:, None]
+    return ok
+
+
+def robust_region(detf: np.ndarray, ok: np.ndarray) -> tuple[int, int, np.ndarray]:
+    """The cell whose 3×3 neighbourhood (±1 grid step on each axis, clipped at the edges) has the highest
+    worst DETF, among allowed cells, preferring cells off the grid's edge (their window is one-sided), as
+    study.recommend_placement does along a line. Returns (row, column, score array)."""
+    ny, nx = detf.shape
+    score = np.empty_like(detf)
+    for i in range(ny):
+        for j in range(nx):
+            score[i, j] = detf[max(0, i - 1):i + 2, max(0, j - 1):j + 2].min()
+    inner = ok.copy()
+    if ny > 2:
+        inner[[0, -1], :] = False
+    if nx > 2:
+        inner[:, [0, -1]] = False
+    pick = inner if inner.any() else ok
+    masked = np.where(pick, score, -np.inf)
+    i, j = np.unravel_index(int(np.argmax(masked)), masked.shape)
+    return int(i), int(j), score
+
+
+def design_map(case: Case, x_key: str, x_values, y_key: str, y_values, executor=None, progress=None,
+               cancel=None, baselines=None) -> DesignMap:
+    """DETF on the grid x_values × y_values (SI or with units).
+
+    `best`: the highest single cell (tool ≥ 75 m from the bit). `robust`: the cell whose neighbourhood
+    (±1 step on both axes) keeps the highest worst-case DETF — a choice that small shifts of the peaks or of
+    the operating point do not spoil — with that neighbourhood's extent and its minimum.
+    """
+    from engine.study.uq import check_work
+
+    check_work(case, len(list(x_values)) * len(list(y_values)), f"map {len(list(x_values))} × "
+               f"{len(list(y_values))} cells")
+    result = study.sweep(case, x_key, x_values, series=(y_key, list(y_values)), progress=progress, cancel=cancel,
+                         baselines=baselines, executor=executor)
+    t = result.table
+    x = np.array(sorted(set(t["value"])), dtype=float)
+    y = np.array(list(dict.fromkeys(t["series"])), dtype=float)
+    shape = (len(y), len(x))
+    detf = t["detf_N"].to_numpy().reshape(shape)
+    err = t["detf_err_N"].to_numpy().reshape(shape)
+    ok = _allowed(x_key, y_key, x, y)
+    if not ok.any():
+        from engine.errors import InputError
+
+        raise InputError(f"map: no cell has the tool at least {study.MIN_DISTANCE_FROM_BIT:g} m from the bit")
+    bi, bj = np.unravel_index(int(np.argmax(np.where(ok, detf, -np.inf))), shape)
+    best = {"x": float(x[bj]), "y": float(y[bi]), "detf_N": float(detf[bi, bj]), "detf_err_N": float(err[bi, bj])}
+    ri, rj, score = robust_region(detf, ok)
+    robust = {"x": float(x[rj]), "y": float(y[ri]), "detf_N": float(detf[ri, rj]),
+              "detf_err_N": float(err[ri, rj]), "region_min_N": float(score[ri, rj]),
+              "x_range": [float(x[max(0, rj - 1)]), float(x[min(len(x) - 1, rj + 1)])],
+              "y_range": [float(y[max(0, ri - 1)]), float(y[min(len(y) - 1, ri + 1)])]}
+    best["region_min_N"] = float(score[bi, bj])
+    lines = None
+    if PLACEMENT in (x_key, y_key):
+        other_key, other, along = (y_key, y, x) if x_key == PLACEMENT else (x_key, x, y)
+        lines = []
+        for v in other:
+            o = study.quarter_wave_lines(case.with_value(other_key, float(v)), float(along.max()))
+            lines.append({"value": float(v), "peaks_m": o["peaks_m"], "dips_m": o["dips_m"],
+                          "wavelength_m": o["wavelength_m"], "frequency_hz": o["frequency_hz"]})
+    return DesignMap(x_key=x_key, y_key=y_key, x=x, y=y, detf=detf, detf_err=err, lines=lines, best=best,
+                     robust=robust, notes=result.notes)

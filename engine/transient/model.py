@@ -1,0 +1,258 @@
+"""Assemble the lumped-mass model of one run: nodes, springs, loads, friction, damping, time step.
+
+Nodes run from the surface (0) to the bit (N). Every element's stiffness is 1/∫ds/EA and every node's mass,
+gravity and friction capacity are integrals over its tributary length (half of each adjacent element),
+so a component boundary that falls inside an element is still honoured exactly in statics; boundaries
+closer than half an element to another node are not made nodes (a sliver element would force a tiny
+CFL time step). The tool's two ends are always nodes: the shock-tool spring is the element between them.
+
+The initial state is the discrete static sliding (slack-off) equilibrium at the target WOB: friction at its
+limit acting up the hole on every node, WOB on the bit, hookload H on the surface node.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from engine.well.mud import couette_drag
+from engine.td.softstring import G, TorqueDrag
+from engine.well.string import Oscillator, Segment, profile_arrays
+
+POINTS_PER_WAVELENGTH = 20  # below this the mesh would distort the wave at the tool's frequency
+# The default mesh, chosen by the accuracy it gives (README "Mesh and run length"; tests/engine/study/test_accuracy.py):
+# at least ACCURATE_POINTS_PER_WAVELENGTH elements per wavelength at the tool's frequency, and no longer than
+# the tool's own elements (pulser body, shock tool: each one element). Longer pipe elements would not buy a
+# larger time step — Δt is set by the tool's short stiff elements — and cost accuracy (8 m: +0.8 % DETF on
+# the study case, 4 m: +0.07 %, against 1 m).
+ACCURATE_POINTS_PER_WAVELENGTH = 80
+NO_TOOL_ELEMENT_LENGTH = 4.0  # m, a case without an oscillator (no wave to resolve): the study case's value
+
+
+@dataclass(frozen=True, eq=False)
+class Model:
+    """Everything the kernel needs, SI units. Arrays per node (N+1) unless noted; k per element (N)."""
+
+    md: np.ndarray            # node measured depth, m
+    mass: np.ndarray          # kg
+    k: np.ndarray             # element stiffness, N/m
+    load: np.ndarray          # gravity along hole (+ hookload on node 0), N, + down
+    fric: np.ndarray          # friction capacity μ w_c ℓ, N (kinetic, μ_k: a sliding node)
+    fric_static: np.ndarray   # the same with μ_s = ratio × μ_k, N (a node at rest)
+    damp_c: np.ndarray        # viscous drag c ℓ, N·s/m
+    u0: np.ndarray            # initial displacement, m
+    tension0: np.ndarray      # initial element tension, N
+    hookload: float           # N
+    wob: float                # target WOB, N
+    dt: float                 # s
+    osc_node: int             # -1 without a tool
+    osc_pair_node: int        # -1 unless pump-open model
+    osc_amp: float            # N
+    osc_omega: float          # rad/s
+    wob_th: float             # N
+    inv_c_rop: float          # 1/C_ROP, N·s/m
+    fixed_bit: bool
+    update_contact: bool
+    contact_a: np.ndarray     # w_c² = a T² + b T + c per node (update_contact option)
+    contact_b: np.ndarray
+    contact_c: np.ndarray
+    contact_scale: np.ndarray  # friction capacity per unit contact force per length, m (update_contact)
+    trib: np.ndarray          # tributary length per node, m
+    element_length: float     # requested element length after any refinement, m
+    notes: tuple[str, ...] = ()
+    pump_open_force: float = 0.0  # mean pump-open force, a static pair across the shock tool, N
+
+    @property
+    def dt_over_m(self):
+        return self.dt / self.mass
+
+    @property
+    def stick(self):
+        return self.fric * self.dt / self.mass
+
+    @property
+    def stick_static(self):
+        return self.fric_static * self.dt / self.mass
+
+    @property
+    def bit_fric_static(self):
+        return float(self.fric_static[-1])
+
+    @property
+    def damp(self):
+        return self.mass / (self.mass + self.damp_c * self.dt)
+
+    @property
+    def bit_fric(self):
+        return float(self.fric[-1])
+
+    @property
+    def bit_damp_c(self):
+        return float(self.damp_c[-1])
+
+    @property
+    def fric_coef(self):
+        return self.contact_scale * self.dt / self.mass
+
+    @property
+    def n_nodes(self):
+        return len(self.md)
+
+
+def element_length_for(requested: float | None, pipe_segments: tuple[Segment, ...],
+                       oscillator: Oscillator | None) -> tuple[float, tuple[str, ...]]:
+    """Element length (m) of a case's mesh, and notes: `requested` (numerics.element_length) or, if None, the
+    default from accuracy. The same for the tool run and its baseline (both pass the string without the tool
+    and the case's oscillator), so DETF compares two runs on one mesh.
+
+    A requested length that cannot resolve the wavelength λ = c_min / f (POINTS_PER_WAVELENGTH) is refined
+    to λ / POINTS_PER_WAVELENGTH, with a note.
+    """
+    if oscillator is None:
+        return (NO_TOOL_ELEMENT_LENGTH if requested is None else requested), ()
+    wavelength = min(s.component.wave_speed for s in pipe_segments) / oscillator.frequency
+    if requested is None:
+        tool_elements = [oscillator.shock_tool_length]
+        if oscillator.pulser_length > 0:
+            tool_elements.append(oscillator.pulser_length)
+        return min(wavelength / ACCURATE_POINTS_PER_WAVELENGTH, *tool_elements), ()
+    limit = wavelength / POINTS_PER_WAVELENGTH
+    if requested > limit:
+        return limit, (f"element length {requested:g} m cannot resolve the {wavelength:.0f} m wavelength at "
+                       f"{oscillator.frequency:g} Hz; refined to {limit:.2f} m",)
+    return requested, ()
+
+
+def node_distances(segments: tuple[Segment, ...], bit_depth: float, element_length: float,
+                   singles: tuple[tuple[float, float], ...] = ()) -> np.ndarray:
+    """Node positions as distances from the bit (ascending, 0 ... bit_depth).
+
+    Each interval (lo, hi) in `singles` is meshed as one element with both ends nodes: the shock tool (its
+    spring) and the pulser body (rigid at these frequencies; meshing it finer would only shrink the time step).
+    """
+    req = sorted(set([0.0, bit_depth, *(x for pair in singles for x in pair)]))
+    optional = [s.bottom for s in segments[1:]]
+    keep = list(req)
+    for b in optional:
+        inside_single = any(lo < b < hi for lo, hi in singles)
+        if not inside_single and min(abs(b - x) for x in keep) >= 0.5 * element_length:
+            keep.append(b)
+    keep = np.array(sorted(keep))
+    pieces = [keep[:1]]
+    for a, b in zip(keep[:-1], keep[1:]):
+        n = max(1, int(math.ceil((b - a) / element_length - 1e-9)))
+        if (a, b) in singles:
+            n = 1
+        pieces.append(np.linspace(a, b, n + 1)[1:])
+    return np.concatenate(pieces)
+
+
+def _cumulative_piecewise(edges, values, x):
+    """∫_{edges[0]}^{x} of a piecewise-constant function (values between edges), exact."""
+    cum = np.concatenate([[0.0], np.cumsum(values * np.diff(edges))])
+    return np.interp(x, edges, cum)
+
+
+def assemble(segments, bit_depth, trajectory, static: TorqueDrag, mu_cased, mu_open, casing_shoe,
+             buoyancy_factor, damping_per_length, oscillator: Oscillator | None, wob, wob_th, c_rop,
+             element_length, time_step_safety=0.9, fixed_bit=False, update_contact=False,
+             tool_active=True, plastic_viscosity=0.0, hole_diameter=0.2159, notes=(), static_friction_ratio=1.0,
+             pump_open_force=0.0) -> Model:
+    """Build the `Model` for one run. `static` is the slack-off soft-string solution for the same segments.
+
+    element_length (m) is used as given: choose it with `element_length_for` (as `study.build_model` does),
+    so that a tool run and its baseline share the mesh. `notes` are carried into `Model.notes`.
+
+    damping_per_length: c (N·s/m²), or None to derive it per node from the mud (`couette_drag`). c_rop: ROP per N of WOB above threshold (m/s/N).
+    `tool_active=False` keeps the tool's geometry but silences the pulser (not the study's baseline, which
+    uses the string without the tool; kept for diagnostics).
+    static_friction_ratio: μ_s/μ_k (a node at rest is held by ratio × its kinetic capacity).
+    pump_open_force (N): the mean pump-open force of the tool, a constant pair across the shock tool (+ down
+    on its lower node, − on its upper node), in the static state and in the run's loads alike.
+    """
+    notes = list(notes)
+    if oscillator is not None:
+        singles = ((oscillator.pulser_distance, oscillator.distance_from_bit + oscillator.length),)
+        if oscillator.pulser_length > 0:
+            singles += ((oscillator.distance_from_bit, oscillator.pulser_distance),)
+    else:
+        singles = ()
+    dist = node_distances(segments, bit_depth, element_length, singles)
+    md = bit_depth - dist[::-1]  # surface first
+    n = len(md) - 1
+    edges_md, lin_mass, compliance, od = profile_arrays(segments)
+    # Segment properties along MD (ascending): reverse the from-the-bit ordering.
+    e_md = bit_depth - edges_md[::-1]
+    m_md, c_md = lin_mass[::-1], compliance[::-1]
+    cum_c = _cumulative_piecewise(e_md, c_md, md)
+    elem_compliance = np.diff(cum_c)
+    if oscillator is not None:
+        # The shock tool: the element between the tool's two end nodes is the spring k_shock.
+        top_md = bit_depth - (oscillator.distance_from_bit + oscillator.length)
+        j = int(np.argmin(np.abs(md - top_md)))
+        elem_compliance[j] = 1.0 / oscillator.shock_tool_stiffness
+        osc_node = j + 1 if tool_active else -1
+        pair = j if (tool_active and oscillator.force_model == "pump_open") else -1
+        amp, omega = oscillator.force_amplitude, 2 * math.pi * oscillator.frequency
+    else:
+        osc_node, pair, amp, omega = -1, -1, 0.0, 0.0
+    k = 1.0 / elem_compliance
+    # Tributary bounds: midpoints between nodes, clipped at surface and bit.
+    bounds = np.concatenate([[md[0]], 0.5 * (md[1:] + md[:-1]), [md[-1]]])
+    trib = np.diff(bounds)
+    mass = np.diff(_cumulative_piecewise(e_md, m_md, bounds))
+    # Gravity along the hole and friction capacity per node: the soft-string solution's integrals over each
+    # node's tributary length (interpolated between its fine grid points, which include every boundary).
+    gravity = np.diff(np.interp(bounds, static.md, static.cum_gravity))
+    fric = np.diff(np.interp(bounds, static.md, static.cum_friction))
+    # The mean pump-open force: an internal pair, so the hookload is unchanged and only the shock tool's
+    # tension (and stretch) grows by it.
+    if oscillator is not None and pump_open_force:
+        gravity = gravity.copy()
+        gravity[j + 1] += pump_open_force
+        gravity[j] -= pump_open_force
+    if damping_per_length is None:
+        damping_per_length = couette_drag(plastic_viscosity, hole_diameter, _piecewise_at(e_md, od[::-1], md))
+    damp_c = damping_per_length * trib
+    # Static slack-off equilibrium on the mesh, from the bit up.
+    tension = np.empty(n)
+    tension[n - 1] = gravity[n] - wob - fric[n]
+    for i in range(n - 1, 0, -1):
+        tension[i - 1] = tension[i] + gravity[i] - fric[i]
+    hookload = tension[0] + gravity[0] - fric[0]
+    load = gravity.copy()
+    load[0] -= hookload
+    u0 = np.concatenate([[0.0], np.cumsum(tension / k)])
+    # Time step: Gershgorin bound on the highest natural frequency, ω² ≤ max 2(k_left + k_right)/m,
+    # so the shock-tool spring and any short element are covered; leapfrog is stable for Δt < 2/ω.
+    k_sum = np.zeros(n + 1)
+    k_sum[:-1] += k
+    k_sum[1:] += k
+    omega_max = math.sqrt(float(np.max(2.0 * k_sum / mass)))
+    dt = time_step_safety * 2.0 / omega_max
+    # Coefficients for the optional contact update: w_c = |T κ + w_b g_lat| per node.
+    _, tan, curv = trajectory.at(md)
+    g_lat = np.array([0.0, 0.0, 1.0])[None, :] - tan[:, 2:3] * tan
+    wb_node = mass / trib * G * buoyancy_factor
+    ca = np.einsum("ij,ij->i", curv, curv)
+    cb = 2 * wb_node * np.einsum("ij,ij->i", curv, g_lat)
+    cc = wb_node**2 * np.einsum("ij,ij->i", g_lat, g_lat)
+    # Scale so that at the static tension the node's capacity is exactly the integrated `fric` (the run starts
+    # in equilibrium); the contact then varies with tension as |T κ + w_b g_lat| at the node says.
+    t_node = np.concatenate([[tension[0]], 0.5 * (tension[1:] + tension[:-1]), [tension[-1]]])
+    wc0 = np.sqrt(np.maximum(ca * t_node**2 + cb * t_node + cc, 0.0))
+    mu = np.where(md <= casing_shoe, mu_cased, mu_open)
+    contact_scale = np.where(wc0 > 1e-9, fric / np.where(wc0 > 1e-9, wc0, 1.0), mu * trib)
+    return Model(md=md, mass=mass, k=k, load=load, fric=fric, fric_static=fric * static_friction_ratio, damp_c=damp_c, u0=u0, tension0=tension,
+                 hookload=float(hookload), wob=float(wob), dt=dt, osc_node=osc_node, osc_pair_node=pair,
+                 osc_amp=float(amp), osc_omega=float(omega), wob_th=float(wob_th), inv_c_rop=1.0 / c_rop,
+                 fixed_bit=bool(fixed_bit), update_contact=bool(update_contact), contact_a=ca, contact_b=cb,
+                 contact_c=cc, contact_scale=contact_scale, trib=trib, element_length=element_length, notes=tuple(notes),
+                 pump_open_force=float(pump_open_force) if oscillator is not None else 0.0)
+
+
+def _piecewise_at(edges, values, x):
+    """Value of a piecewise-constant function at x (right-continuous; last value at the end)."""
+    idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(values) - 1)
+    return values[idx]

@@ -1,0 +1,122 @@
+"""The "Design map & uncertainty" tab without a browser: runs on the shortened study case, the heat map and
+the band drawn and exported, where runs go shown, and an unreachable scheduler reported with results kept.
+"""
+from __future__ import annotations
+
+import socket
+
+import holoviews as hv
+import numpy as np
+import pytest
+
+from dashboard import map_view
+from dashboard.app import App
+from engine.parallel import clusters, executors
+from engine.parallel.clusters import configured
+
+QUICK = {"numerics.transient": 1.0, "numerics.duration": 3.0, "numerics.element_length": 8.0}
+
+
+@pytest.fixture(scope="module")
+def app():
+    """One app with a small map (4 placements × 2 frequencies) and uncertainty (3 samples) already run."""
+    a = App()
+    assert a.session.update(QUICK), a.session.alert
+    m = a.design
+    m.x_settings.param.update(start=75.0, stop=150.0, count=4)
+    m.y_settings.param.update(key="oscillator.frequency", start=15.0, stop=20.0, count=2)
+    m.samples = 3
+    assert m.run_map(blocking=True) and m.runner.status.startswith("Done"), m.runner.status
+    assert m.run_uncertainty(blocking=True) and m.runner.status.startswith("Done"), m.runner.status
+    return a
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_map_and_band_results_and_summary(app):
+    """The map is 2 × 4 cells at the chosen values, the uncertainty has 3 samples at the 4 placements, and the
+    summary names the best cell, the robust region and the P10-based placement."""
+    m = app.design
+    dm, u = m.results.design_map, m.results.uncertainty
+    assert dm.detf.shape == (2, 4) and list(dm.y) == [15.0, 20.0]
+    assert u.inputs.shape == (3, 3) and len(u.values) == 4 and np.all(u.p10 <= u.p90)
+    assert "Best cell:" in m.summary.object and "robust region" in m.summary.object
+    assert "Judged by P10" in m.summary.object
+    app.session.units = "field"
+    assert " ft, frequency" in m.summary.object
+    app.session.units = "si"
+
+
+def test_heat_map_draws_lines_cells_and_region(app):
+    """The heat map overlays the grid (QuadMesh), one curve per ¼λ peak / ½λ dip present in the grid, the best
+    cell and the robust region's box; the band plot an Area from P10 to P90 around the case's own curve."""
+    dm, u = app.design.results.design_map, app.design.results.uncertainty
+    fig = map_view.heat_map(dm, "si")
+    kinds = [type(el).__name__ for el in fig]
+    assert kinds[0] == "QuadMesh" and "Bounds" in kinds and kinds.count("Scatter") == 2
+    assert kinds.count("Curve") == sum(1 for name in ("peaks_m", "dips_m")
+                                       for n in range(max(len(r[name]) for r in dm.lines))
+                                       if any(len(r[name]) > n and 62.5 <= r[name][n] <= 162.5 for r in dm.lines))
+    hv.render(fig, backend="bokeh")
+    b = map_view.band(u, "si")
+    area = [el for el in b if isinstance(el, hv.Area)][0]
+    assert np.allclose(area.dimension_values(1), u.p10 / 1e3) and np.allclose(area.dimension_values(2), u.p90 / 1e3)
+    assert any(isinstance(el, hv.Curve) and el.label == "this case" for el in b)
+    hv.render(b, backend="bokeh")
+
+
+def test_exports_of_map_and_band(app):
+    """Both plots export as PNG, SVG, HTML and CSV (the CSV in display units, a row per cell / per value)."""
+    s = app.session
+    bars = [map_view._Export("map", s, lambda be: map_view.heat_map(app.design.results.design_map, s.units, be),
+                             lambda: map_view.map_frame(app.design.results.design_map, s.units)),
+            map_view._Export("band", s, lambda be: map_view.band(app.design.results.uncertainty, s.units, be),
+                             lambda: map_view.band_frame(app.design.results.uncertainty, s.units))]
+    for bar in bars:
+        for fmt, head in (("png", b"\x89PNG"), ("svg", b"<?xml"), ("html", b"<!DOCTYPE html>")):
+            bar.fmt = fmt
+            assert bar._bytes().getvalue().startswith(head), (bar.plot, fmt)
+        bar.fmt = "csv"
+        lines = bar._bytes().getvalue().decode().splitlines()
+        assert len(lines) == 1 + (8 if bar.plot == "map" else 4) and "DETF" in lines[0] and "(kN)" in lines[0]
+
+
+def test_unreachable_scheduler_is_a_message_and_results_stay(app):
+    """A scheduler nobody listens on: the run fails within seconds with a message naming it, the tab says
+    where runs were meant to go, and the previous map stays."""
+    m = app.design
+    before = m.results.design_map
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    m.offer(configured({"DETF_SCHEDULERS": f"gone={address}"}))
+    m.scheduler = "gone"
+    assert address.replace(".", "\\.") in m.where.object or address in m.where.object
+    m.run_map(blocking=True)
+    assert "cannot reach a dask scheduler" in app.session.alert and address in app.session.alert
+    assert m.results.design_map is before
+    m.offer(configured({}))
+
+
+def test_runs_go_to_a_dask_cluster_and_give_the_same_map(app):
+    """With a LocalCluster's address in the settings the tab says so (scheduler address and workers) and the
+    map equals the one run on this machine's threads, cell for cell."""
+    m = app.design
+    before = m.results.design_map
+    cluster, client = executors.local_cluster(workers=2)
+    try:
+        client.wait_for_workers(2, timeout=60)
+        m.offer(configured({"DETF_SCHEDULER": cluster.scheduler_address}), cluster.scheduler_address)
+        assert m.scheduler == cluster.scheduler_address  # the operator's $DETF_SCHEDULER is the default
+        assert m.run_map(blocking=True), m.runner.status
+        assert "dask scheduler tcp://127" in m.where.object and "2 worker threads" in m.where.object
+        assert np.array_equal(m.results.design_map.detf, before.detf)
+    finally:
+        ex = clusters._SHARED.pop(cluster.scheduler_address, None)
+        if ex is not None:
+            ex.close()
+        client.close()
+        cluster.close()
+        m.offer(configured({}))
