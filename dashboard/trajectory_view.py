@@ -13,7 +13,7 @@ from dashboard.common import ExportBar, HEADER_WRAP, Live, Text
 from dashboard.text import plain, quote
 from engine.errors import InputError
 from engine.readers.surveys import read_survey
-from engine.readers.surveys import MAX_SURVEY_BYTES
+from engine.readers.tables import MAX_SURVEY_BYTES
 
 ACCEPTED = [".csv", ".tsv", ".txt", ".xlsx", ".xlsm", ".las"]
 

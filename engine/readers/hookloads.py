@@ -7,7 +7,7 @@ wrong guess is a factor of 4.4 or 10). Modes: pickup (PU, POOH, up), slackoff (S
 (ROT, ROB, rotating off bottom). Every bad row is refused naming its line (text) or row (sheet), the column
 and the reason; blank lines are skipped. Output SI: m and N.
 
-The work per file is bounded like the survey reader's (its shared `check_text_lines` and `workbook_sheets`): lines
+The work per file is bounded like the survey reader's (`tables.check_text_lines`, `excel.workbook_sheets`): lines
 and line length, a workbook's unzipped size and cells, and at most `MAX_HOOKLOAD_POINTS` data rows, counted
 before any number is parsed.
 """
@@ -23,9 +23,10 @@ import numpy as np
 
 from engine.errors import InputError
 from engine.limits import MAX_HOOKLOAD_POINTS
-from engine.readers.surveys import (HEADER_SCAN_LINES, MAX_HEADER_CHARS, _BRACKETED, _MD_FACTOR, _decode, _length_unit,
-                              _load_bytes, _norm_unit, _split_line, _text_to_float, _uses_decimal_comma,
-                              check_text_lines, workbook_sheets)
+from engine.readers.excel import workbook_sheets
+from engine.readers.tables import (BRACKETED, HEADER_SCAN_LINES, LENGTH_TO_M, MAX_HEADER_CHARS, check_text_lines,
+                                   decode, length_unit, load_bytes, norm_unit, text_to_float, uses_decimal_comma)
+from engine.readers.text import split_line
 from engine.units import to_si
 
 _DEPTH_NAMES = {"bitdepth", "bitmd", "bitdepthmd", "bitmeasureddepth", "md", "measureddepth", "depth", "bitpos",
@@ -60,9 +61,9 @@ class Measured:
 
 def _name_and_unit(cell) -> tuple[str, str | None]:
     text = "" if cell is None else str(cell)
-    m = _BRACKETED.search(text)
+    m = BRACKETED.search(text)
     unit = m.group(1).strip() if m else None
-    name = _norm_unit(_BRACKETED.sub("", text))
+    name = norm_unit(BRACKETED.sub("", text))
     return name, unit or None
 
 
@@ -83,7 +84,7 @@ def _force_factor(unit: str | None, column: str) -> float:
     if unit is None:
         raise InputError(f"hookload column '{column}': no unit in the header; write it there, e.g. "
                          f"'Hookload (klbf)', 'Hookload [kN]' or 'Hookload (t)'")
-    if _norm_unit(unit) in _TONNES:
+    if norm_unit(unit) in _TONNES:
         return 9806.65
     return to_si(f"1 {unit}", "force", f"hookload column '{column}' unit")
 
@@ -92,10 +93,10 @@ def _depth_factor(unit: str | None, column: str, notes: list[str]) -> float:
     if unit is None:
         notes.append(f"depth column '{column}' has no unit: metres assumed")
         return 1.0
-    key = _length_unit(unit)
+    key = length_unit(unit)
     if key is None:
         raise InputError(f"depth column '{column}': unit '{unit}' is not m, ft or usft")
-    return _MD_FACTOR[key]
+    return LENGTH_TO_M[key]
 
 
 def _rows_of(data: bytes, name: str | None):
@@ -109,7 +110,7 @@ def _rows_of(data: bytes, name: str | None):
         if title is None:
             raise InputError("measured-hookload spreadsheet has no worksheet")
         return f"row (sheet '{title}')", rows
-    lines = check_text_lines(re.split(r"\r\n|\r|\n", _decode(data)), "measured-hookload")
+    lines = check_text_lines(re.split(r"\r\n|\r|\n", decode(data)), "measured-hookload")
     # Counted before any line is split: at most HEADER_SCAN_LINES of them are above the header.
     filled = sum(1 for line in lines if line)
     if filled > MAX_HOOKLOAD_POINTS + HEADER_SCAN_LINES:
@@ -118,19 +119,19 @@ def _rows_of(data: bytes, name: str | None):
     delimiter = None
     for line in lines[:HEADER_SCAN_LINES]:
         for d in ("\t", ";", ","):
-            if d in line and _header(_split_line(line, d)):
+            if d in line and _header(split_line(line, d)):
                 delimiter = d
                 break
         if delimiter:
             break
-    return "line", [(i + 1, _split_line(line, delimiter)) for i, line in enumerate(lines)]
+    return "line", [(i + 1, split_line(line, delimiter)) for i, line in enumerate(lines)]
 
 
 def read_measured(source, filename: str | None = None) -> Measured:
     """Read a measured-hookload file (path, or bytes of an upload with its filename) into SI."""
     if isinstance(source, (str, os.PathLike)) and not Path(source).is_file():
         raise InputError(f"measured-hookload file '{source}' not found")
-    data, name = _load_bytes(source, filename)
+    data, name = load_bytes(source, filename)
     if not data.strip():
         raise InputError("measured-hookload file is empty")
     word, rows = _rows_of(data, name)
@@ -148,7 +149,7 @@ def read_measured(source, filename: str | None = None) -> Measured:
     if len(body) > MAX_HOOKLOAD_POINTS:  # before any number is parsed
         raise InputError(f"measured-hookload file: {len(body):,} data rows below the header on {header_at}; "
                          f"the limit is {MAX_HOOKLOAD_POINTS:,}")
-    comma = _uses_decimal_comma([str(c[k]) for _, c in body for k in (di, li) if k < len(c) and isinstance(c[k], str)])
+    comma = uses_decimal_comma([str(c[k]) for _, c in body for k in (di, li) if k < len(c) and isinstance(c[k], str)])
     depth, load, mode, where = [], [], [], []
     for n, cells in body:
         at = f"measured-hookload line {n}" if word == "line" else f"measured-hookload row {n}{word[3:]}"
@@ -158,14 +159,14 @@ def read_measured(source, filename: str | None = None) -> Measured:
             if isinstance(v, (int, float)) and not isinstance(v, bool):
                 x = float(v)
             else:
-                x, _ = _text_to_float(str(v or ""), comma)
+                x, _ = text_to_float(str(v or ""), comma)
             if x is None or not np.isfinite(x):
                 raise InputError(f"{at}, column '{column}': {v!r} is not a number")
             return x
 
         d, h = number(di, dname) * f_depth, number(li, lname) * f_load
         raw_mode = cells[mi] if mi < len(cells) else None
-        m = _MODE_WORDS.get(_norm_unit(raw_mode or ""))
+        m = _MODE_WORDS.get(norm_unit(raw_mode or ""))
         if m is None:
             raise InputError(f"{at}, column '{mname}': mode {raw_mode!r} is not pickup, slackoff or rotating")
         if not d > 0:

@@ -23,7 +23,7 @@ from dashboard import exports, plots, runs
 from dashboard import units as U
 from dashboard.app import App
 from engine.case import parse_case
-from engine.readers.surveys import MAX_SURVEY_BYTES
+from engine.readers.tables import MAX_SURVEY_BYTES
 
 SURVEYS = DATA / "surveys"
 DASH_DATA = DATA / "dashboard"

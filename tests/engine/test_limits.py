@@ -17,7 +17,8 @@ from conftest import STUDY_CASE, straight_well_document
 from engine import limits, study
 from engine.case import NO_FILES, case_json, load_case, parse_case
 from engine.errors import InputError
-from engine.readers.surveys import MAX_FIELD_CHARS, MAX_LINE_CHARS, read_survey
+from engine.readers.surveys import read_survey
+from engine.readers.tables import MAX_FIELD_CHARS, MAX_LINE_CHARS
 from engine.units import to_si
 
 

@@ -20,11 +20,12 @@ from types import SimpleNamespace
 import pytest
 
 from conftest import STUDY_CASE as STUDY
-from engine.readers import hookloads as hookload_io
+from engine.readers import hookloads
 from engine.errors import InputError
 from engine.readers.hookloads import read_measured
 from engine.limits import MAX_HOOKLOAD_POINTS, MAX_SURVEY_STATIONS
-from engine.readers.surveys import MAX_SHEET_CELLS, read_survey
+from engine.readers.excel import MAX_SHEET_CELLS
+from engine.readers.surveys import read_survey
 
 MB = 2**20
 
@@ -304,13 +305,13 @@ def test_hookload_upload_is_read_in_a_worker_thread(app, monkeypatch):
 
     view = app.torque_drag
     threads = []
-    real = hookload_io.read_measured
+    real = hookloads.read_measured
 
     def spy(data, filename=None):
         threads.append(threading.current_thread())
         return real(data, filename)
 
-    monkeypatch.setattr(hookload_io, "read_measured", spy)
+    monkeypatch.setattr(hookloads, "read_measured", spy)
     doc, queue = _served_doc(monkeypatch)
     good = b"Bit depth (m),Hookload (kN),Mode\n3000,500,PU\n3100,510,PU\n"
     view.upload.filename = "rig.csv"

@@ -16,8 +16,8 @@ from hypothesis import strategies as st
 
 from conftest import DATA as TEST_DATA
 from engine.errors import InputError
-from engine.readers.surveys import (FT_TO_M, MAX_SURVEY_BYTES, USFT_TO_M, SurveyTable, read_survey,
-                              write_survey_csv)
+from engine.readers.surveys import SurveyTable, read_survey, write_survey_csv
+from engine.readers.tables import FT_TO_M, MAX_SURVEY_BYTES, USFT_TO_M
 
 DATA = TEST_DATA / "surveys"
 
