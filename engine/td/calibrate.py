@@ -47,7 +47,9 @@ class Calibration:
         return case.with_values({f"hole.{k}": float(v) for k, v in self.values.items()})
 
 
-def _model(case: Case, measured: Measured, values: dict) -> np.ndarray:
+def model_hookloads(case: Case, measured: Measured, values: dict) -> np.ndarray:
+    """The soft string's hookload (N) at each measured point (its bit depth and mode), with the friction
+    factors `values` ({'friction_open': ..., 'friction_cased': ...}) set in `case`: what a fit compares."""
     c = case.with_values({f"hole.{k}": float(v) for k, v in values.items()}) if values else case
     out = np.empty(len(measured))
     depths = np.unique(measured.bit_depth)
@@ -84,7 +86,7 @@ def calibrate(case: Case, measured: Measured, fit=("friction_open",)) -> Calibra
     x = np.array([getattr(case.hole, k) for k in fit], float)
 
     def residual(xv):
-        model = _model(case, measured, dict(zip(fit, xv)))
+        model = model_hookloads(case, measured, dict(zip(fit, xv)))
         if not np.all(np.isfinite(model)):
             raise InputError("calibration: the string locks up in slack-off at some measured depth for friction "
                              f"{dict(zip(fit, np.round(xv, 3)))}; check the data's modes and units")

@@ -108,10 +108,10 @@ def _measured(mu_cased, mu_open, noise, modes=("pickup", "slackoff"), seed=0):
 def test_model_matches_the_closed_form_without_noise():
     """Before fitting: the project's soft string at the true factors equals the closed form (to 2 N on the
     2 m broomstick grid), so a fit has a true minimum to find."""
-    from engine.td.calibrate import _model
+    from engine.td.calibrate import model_hookloads
 
     data = _measured(0.25, 0.35, 0.0)
-    model = _model(_case(), data, {"friction_cased": 0.25, "friction_open": 0.35})
+    model = model_hookloads(_case(), data, {"friction_cased": 0.25, "friction_open": 0.35})
     assert np.max(np.abs(model - data.hookload)) < 2.0
 
 
