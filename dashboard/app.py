@@ -1,9 +1,10 @@
-"""The app: a session model, its views, the runner, and the template that lays them out.
+"""The app: a session model, its views (one per tab, `dashboard.views`), the runner, and the template that
+lays them out.
 
-    App()            build everything for one session (no server needed; tests use this)
-    App().run()      the Run button: DETF at the current placement + placement sweep + parameter sweep
+    App()             build everything for one session (no server needed; tests use this)
+    App().run()       the Run button: DETF at the current placement + placement sweep + parameter sweep
     App().run_sweep() the Sweep button: the parameter sweep only
-    build()          the servable template (what `dashboard/main.py` serves)
+    build()           the servable template (what `dashboard/main.py` serves)
 """
 from __future__ import annotations
 
@@ -11,20 +12,23 @@ import io
 
 import panel as pn
 
-from dashboard import exports, panel_fix, runs, uploads
+from dashboard import exports, panel_fix, uploads
 from dashboard.common import Note, Text
 from dashboard.forms import install_typing_guard
-from dashboard.gain_view import GainView
-from dashboard.map_view import MapView
-from dashboard.oscillator_view import OscillatorView, SweepSettings
-from dashboard.operation_view import OperationView
-from dashboard.results_view import ProfileView, ResultsView, SweepView
-from dashboard.state import QUANTITIES, SWEEPABLE, Session
-from dashboard.string_view import StringView
-from dashboard.td_view import TorqueDragView
+from dashboard.runs.jobs import detf_job, sweep_job, sweeps_job
+from dashboard.runs.runner import Runner, warm_up_in_background
+from dashboard.state import QUANTITIES, STUDY_CASE, SWEEPABLE, Session, read_case_upload
+from dashboard.sweep_settings import SweepSettings
 from dashboard.text import plain, quote
-from dashboard.trajectory_view import TrajectoryView
-from engine.case import MAX_CASE_BYTES
+from dashboard.views.design_map import MapView
+from dashboard.views.gain import GainView
+from dashboard.views.operation import OperationView
+from dashboard.views.oscillator import OscillatorView
+from dashboard.views.results import ProfileView, ResultsView, SweepView
+from dashboard.views.string import StringView
+from dashboard.views.td import TorqueDragView
+from dashboard.views.trajectory import TrajectoryView
+from engine.case import MAX_CASE_BYTES, load_case
 
 panel_fix.install()  # before any session: Panel's direct websocket writes could lose a page's last update
 
@@ -38,7 +42,7 @@ class App(pn.viewable.Viewer):
     def __init__(self, case=None, **params):
         super().__init__(**params)
         self.session = s = Session(case)
-        self.runner = runs.Runner(s)
+        self.runner = Runner(s)
         self.trajectory = TrajectoryView(s)
         self.string = StringView(s)
         self.oscillator = OscillatorView(s)
@@ -98,8 +102,8 @@ class App(pn.viewable.Viewer):
         case = self.session.case
         label = QUANTITIES[sweep["key"]][0]
         # The WOB comparison first (a few seconds), then both sweeps through one pool of workers.
-        jobs = [runs.detf_job(case),
-                runs.sweeps_job(case, [("placement", place), ("sweep", sweep)], f"Placement sweep + {label} sweep")]
+        jobs = [detf_job(case),
+                sweeps_job(case, [("placement", place), ("sweep", sweep)], f"Placement sweep + {label} sweep")]
         if self.tabs is not None:
             self.tabs.active = RESULTS_TAB
         return self.runner.start(jobs, blocking=blocking)
@@ -109,30 +113,24 @@ class App(pn.viewable.Viewer):
         if specs is None:
             return False
         sweep = specs[1]
-        return self.runner.start([runs.sweep_job(self.session.case, sweep, "sweep",
-                                                 f"{QUANTITIES[sweep['key']][0]} sweep")], blocking=blocking)
+        label = f"{QUANTITIES[sweep['key']][0]} sweep"
+        return self.runner.start([sweep_job(self.session.case, sweep, "sweep", label)], blocking=blocking)
 
     def reset(self) -> None:
-        from engine.case import load_case
-        from dashboard.state import STUDY_CASE
-
         s = self.session
         s._accept(load_case(STUDY_CASE))
         s.survey_source = "study case (reconstructed profile)"
         s.notify("info", "Study case restored.")
 
     def _on_case_upload(self, event):
-        from dashboard.state import read_case_upload
-        from dashboard.uploads import off_loop
-
         for name, data in list((event.new or {}).items()):
             if isinstance(data, str):  # the dropper decodes text/* uploads: the case reader wants bytes
                 data = data.encode("utf-8")
             name = name or "case.json"
             # Read and checked in a worker thread (a case of 10 MB is seconds of parsing), applied on the loop.
-            off_loop(lambda data=data, name=name: read_case_upload(data, name),
-                     lambda read, data=data, name=name: self.session.load_case_bytes(data, name, read),
-                     lambda exc, data=data, name=name: self.session.load_case_bytes(data, name, exc))
+            uploads.off_loop(lambda data=data, name=name: read_case_upload(data, name),
+                             lambda read, data=data, name=name: self.session.load_case_bytes(data, name, read),
+                             lambda exc, data=data, name=name: self.session.load_case_bytes(data, name, exc))
         if event.new:
             event.obj.value = {}  # nothing of the upload kept in the widget
 
@@ -257,7 +255,8 @@ class App(pn.viewable.Viewer):
 
 
 def build():
-    """The servable app for one session."""
+    """The servable app for one session (and, with the first session of a server process, the JIT warm-up)."""
+    warm_up_in_background()
     pn.extension("tabulator", "filedropper", sizing_mode="stretch_width", notifications=False)
     app = App()
     app.session.background = background_runner(pn.state.curdoc)

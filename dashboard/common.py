@@ -67,7 +67,7 @@ class ExportBar(pn.viewable.Viewer):
         except InputError as exc:
             self.session.notify("warning", f"Nothing to export: {exc}")
             data = f"Nothing to export: {exc}\n".encode()
-        except Exception as exc:  # a failed render must still answer the click (else no download, no word)
+        except Exception:  # a failed render must still answer the click (else no download, no word)
             import logging
 
             logging.getLogger(__name__).exception("export failed")

@@ -2,8 +2,9 @@
 the data behind it as CSV (display units, units in the column names), and a printable one-page report.
 
 PNG and SVG are drawn by HoloViews' matplotlib backend (headless, Agg); HTML by the bokeh backend with the
-JavaScript inlined and no link to a CDN (`standalone_html`), so the file opens offline. `figure(name, session)` builds the plot a name stands for
-from a session (anything with `case`, `units`, `trajectory`, `profile`, `detf`, `placement`, `sweep`).
+JavaScript inlined and no link to a CDN (`standalone_html`), so the file opens offline. `figure(name, session)`
+builds the plot a name stands for from a session (anything with `case`, `units`, `trajectory`, `profile`,
+`detf`, `placement`, `sweep`).
 """
 from __future__ import annotations
 
@@ -17,16 +18,18 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from dashboard import plots, wording
 from dashboard import units as U
+from dashboard.plots.results import placement, static_profile, sweep_curve, wob_series
+from dashboard.plots.well import string_diagram, trajectory_frame, trajectory_plots
+from dashboard.sentences import human, recommendation
 from dashboard.state import QUANTITIES, value_of
 from engine import csvsafe
 from engine.errors import InputError
+from engine.wording import err_text, number
 
 PLOTS = {"wob": "WOB time series", "placement": "DETF vs placement", "sweep": "DETF vs parameter",
          "profile": "Static profile", "trajectory": "Trajectory", "string": "String diagram"}
 FORMATS = ("png", "svg", "html", "csv")
-MIME = {"png": "image/png", "svg": "image/svg+xml", "html": "text/html", "csv": "text/csv"}
 _MPL_LOCK = threading.Lock()  # matplotlib's font cache and HoloViews' renderer state are shared
 
 
@@ -40,28 +43,28 @@ def figure(name: str, session, backend: str = "bokeh"):
     """The HoloViews object of plot `name` (one of PLOTS) for the session's current results."""
     system, case = session.units, session.case
     if name == "wob":
-        return plots.wob_series(_need(session.detf, "WOB comparison"), system, backend,
-                                transient=case.numerics.transient)
+        return wob_series(_need(session.detf, "WOB comparison"), system, backend,
+                          transient=case.numerics.transient)
     if name == "placement":
-        return plots.placement(_need(session.placement, "placement sweep"), system, backend,
-                               current=case.oscillator.distance_from_bit)
+        return placement(_need(session.placement, "placement sweep"), system, backend,
+                         current=case.oscillator.distance_from_bit)
     if name == "sweep":
-        return plots.sweep_curve(_need(session.sweep, "parameter sweep"), system, backend)
+        return sweep_curve(_need(session.sweep, "parameter sweep"), system, backend)
     if name == "profile":
         td, c = _profile_of(session)
-        return plots.static_profile(td, system, backend, casing_shoe=c.hole.casing_shoe,
-                                    tool_md=c.bit_depth - c.oscillator.distance_from_bit)
+        return static_profile(td, system, backend, casing_shoe=c.hole.casing_shoe,
+                              tool_md=c.bit_depth - c.oscillator.distance_from_bit)
     if name == "trajectory":
-        plan, section, dls = plots.trajectory_plots(session.trajectory, system, backend,
-                                                    azimuth=getattr(session, "vs_azimuth", None),
-                                                    bit_depth=case.bit_depth)
+        plan, section, dls = trajectory_plots(session.trajectory, system, backend,
+                                              azimuth=getattr(session, "vs_azimuth", None),
+                                              bit_depth=case.bit_depth)
         layout = (plan + section + dls).cols(3)
         return layout.opts(**({"sublabel_format": "", "fig_inches": (12, 3.6), "backend": "matplotlib"}
                               if backend == "matplotlib" else {"backend": "bokeh"}))
     if name == "string":
         from engine import study
-        return plots.string_diagram(study.segments_of(case, True), system, backend,
-                                    case.oscillator.distance_from_bit)
+        return string_diagram(study.segments_of(case, True), system, backend,
+                              case.oscillator.distance_from_bit)
     raise InputError(f"unknown plot {name!r} (one of {', '.join(PLOTS)})")
 
 
@@ -77,7 +80,9 @@ def _profile_of(session):
     return study.torque_drag(case), case
 
 
-def _load_matplotlib():
+def load_matplotlib():
+    """Ready HoloViews' matplotlib backend (headless, Agg) with bokeh kept as the current backend. Call it before
+    building a figure for a PNG or SVG export: the figure's matplotlib options must exist by then."""
     import matplotlib
 
     matplotlib.use("Agg", force=True)
@@ -95,7 +100,7 @@ def render(obj, fmt: str) -> bytes:
     if fmt in ("png", "svg"):
         with _MPL_LOCK, warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # matplotlib's notes on span colours
-            _load_matplotlib()
+            load_matplotlib()
             hv.save(obj, buf, fmt=fmt, backend="matplotlib", **({"dpi": 150} if fmt == "png" else {}))
     elif fmt == "html":
         return standalone_html(obj)
@@ -129,7 +134,7 @@ def export(name: str, fmt: str, session) -> bytes:
     if fmt == "csv":
         return csv_bytes(data_frame(name, session))
     if fmt in ("png", "svg"):
-        _load_matplotlib()
+        load_matplotlib()
         return render(figure(name, session, "matplotlib"), fmt)
     if fmt == "html":
         return render(figure(name, session, "bokeh"), fmt)
@@ -191,21 +196,6 @@ def data_frame(name: str, session) -> pd.DataFrame:
     raise InputError(f"unknown plot {name!r} (one of {', '.join(PLOTS)})")
 
 
-def trajectory_frame(traj, system: str, azimuth: float | None = None) -> pd.DataFrame:
-    """Stations with minimum-curvature positions, the DLS of the interval ending at each and the vertical
-    section on `azimuth` (degrees; None: towards the bit, as the plot). Column names do not depend on the
-    data (a live table whose columns change raised errors in the page); the azimuth is on the plot's axis."""
-    fl = U.factor("length", system)
-    az = plots.section_azimuth(traj) if azimuth is None else azimuth
-    dls = np.concatenate([[0.0], traj.dls]) * U.factor("dls", system)
-    return pd.DataFrame({_col("MD", "length", system): traj.md * fl, "Inc (deg)": traj.inc_deg,
-                         "Azi (deg)": traj.azi_deg, _col("TVD", "length", system): traj.positions[:, 2] * fl,
-                         _col("North", "length", system): traj.positions[:, 0] * fl,
-                         _col("East", "length", system): traj.positions[:, 1] * fl,
-                         _col("DLS", "dls", system): dls,
-                         _col("Vertical section", "length", system): traj.vertical_section(az) * fl})
-
-
 def string_frame(case, system: str) -> pd.DataFrame:
     """The laid-out string with the tool in place, from the bit up."""
     from engine import study
@@ -248,7 +238,7 @@ def _fmt(v, dim, system, key=""):
         return str(v).lower()
     if dim == "count":
         return f"{int(v)}"
-    return f"{wording.human(U.to_display(v, dim, system))} {U.label(dim, system)}".strip()
+    return f"{human(U.to_display(v, dim, system))} {U.label(dim, system)}".strip()
 
 
 def _cell(v, column: str) -> str:
@@ -257,8 +247,8 @@ def _cell(v, column: str) -> str:
     if isinstance(v, str):
         return v
     if column.startswith(("OD", "ID")):
-        return wording.number(v, 3 if "(in)" in column else 1)
-    return wording.human(v)
+        return number(v, 3 if "(in)" in column else 1)
+    return human(v)
 
 
 REPORT_CSS = """
@@ -290,7 +280,7 @@ def report_html(session) -> bytes:
     extension to the bit dashed), the static T&D profile, the string table and the case's inputs."""
     from engine import study
 
-    _load_matplotlib()
+    load_matplotlib()
     case, s = session.case, session.units
     esc = html.escape
     fu, lu = U.label("force", s), U.label("length", s)
@@ -301,24 +291,24 @@ def report_html(session) -> bytes:
     if session.placement is not None:
         rec = session.placement.recommendation or {}
         if rec:
-            head, text = wording.recommendation(rec, s, session.placement)
+            head, text = recommendation(rec, s, session.placement)
             rec_html = f"<div class='rec'><b>{esc(head)}</b>.<br><span>{esc(text)}</span></div>"
-        placement_fig = _figure(plots.placement(session.placement, s, "matplotlib",
-                                                current=case.oscillator.distance_from_bit))
+        placement_fig = _figure(placement(session.placement, s, "matplotlib",
+                                          current=case.oscillator.distance_from_bit))
     wob_rows = ""
     if session.detf is not None:
         d = session.detf
         ff, fs = U.factor("force", s), U.factor("speed", s)
-        wob_fig = _figure(plots.wob_series(d, s, "matplotlib", transient=case.numerics.transient))
-        row = lambda label, run: (f"<tr><td>{label}</td><td class='num'>{wording.number(run.mean_wob * ff)} ± "  # noqa: E731
-                                  f"{wording.err_text(run.mean_wob_err * ff)}</td>"
-                                  f"<td class='num'>{wording.number(run.rop * fs)}</td></tr>")
+        wob_fig = _figure(wob_series(d, s, "matplotlib", transient=case.numerics.transient))
+        row = lambda label, run: (f"<tr><td>{label}</td><td class='num'>{number(run.mean_wob * ff)} ± "  # noqa: E731
+                                  f"{err_text(run.mean_wob_err * ff)}</td>"
+                                  f"<td class='num'>{number(run.rop * fs)}</td></tr>")
         wob_rows = (f"<table><tr><th></th><th class='num'>mean WOB ({fu})</th><th class='num'>ROP "
                     f"({U.label('speed', s)})</th></tr>{row('with tool', d.tool)}{row('without tool', d.baseline)}"
-                    f"<tr><td><b>DETF</b></td><td class='num'><b>{wording.number(d.value * ff)} ± "
-                    f"{wording.err_text(d.error * ff)}</b></td><td></td></tr></table>")
-    plan, section, _ = plots.trajectory_plots(traj, s, "matplotlib", azimuth=getattr(session, "vs_azimuth", None),
-                                              bit_depth=case.bit_depth)
+                    f"<tr><td><b>DETF</b></td><td class='num'><b>{number(d.value * ff)} ± "
+                    f"{err_text(d.error * ff)}</b></td><td></td></tr></table>")
+    plan, section, _ = trajectory_plots(traj, s, "matplotlib", azimuth=getattr(session, "vs_azimuth", None),
+                                        bit_depth=case.bit_depth)
     traj_fig = _figure((plan + section).cols(2).opts(sublabel_format="", fig_inches=(11, 4.4),
                                                       backend="matplotlib"))
     profile_fig = _figure(figure("profile", session, "matplotlib"))
@@ -341,9 +331,9 @@ def report_html(session) -> bytes:
     last = float(case.survey.md[-1])
     ext = case.bit_depth - last
     survey_text = (f"{esc(getattr(session, 'survey_source', '') or 'case file')}: {len(case.survey.md)} stations to "
-                   f"MD {wording.human(U.to_display(last, 'length', s))} {lu}; bit at MD "
-                   f"{wording.human(U.to_display(case.bit_depth, 'length', s))} {lu}"
-                   + (f", {wording.human(U.to_display(ext, 'length', s))} {lu} below the last station (straight "
+                   f"MD {human(U.to_display(last, 'length', s))} {lu}; bit at MD "
+                   f"{human(U.to_display(case.bit_depth, 'length', s))} {lu}"
+                   + (f", {human(U.to_display(ext, 'length', s))} {lu} below the last station (straight "
                       "extension, dashed in the plots)" if ext > 1e-6 else ""))
     units = ("SI (m, kN, mm, kg/m)" if s == "si" else "field (ft, klbf, in, lb/ft)")
     stamp = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
@@ -360,7 +350,7 @@ def report_html(session) -> bytes:
 hookload held constant).</p>
 <section><h2>Recommendation</h2>{rec_html}<p>{esc(where)}</p></section>
 <section><h2>DETF versus placement</h2>{placement_fig}</section>
-<section><h2>WOB with and without the tool (tool {wording.human(U.to_display(case.oscillator.distance_from_bit, 'length', s))} {lu} from the bit)</h2>
+<section><h2>WOB with and without the tool (tool {human(U.to_display(case.oscillator.distance_from_bit, 'length', s))} {lu} from the bit)</h2>
 {wob_fig}{wob_rows}</section>
 <section class="pagebreak"><h2>Trajectory: plan view and vertical section (to scale)</h2>{traj_fig}</section>
 <section><h2>Static slack-off profile (soft string)</h2>{profile_fig}</section>

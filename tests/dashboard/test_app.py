@@ -19,8 +19,13 @@ import pandas as pd
 import pytest
 
 from conftest import DATA
-from dashboard import exports, plots, runs
+from dashboard import exports
 from dashboard import units as U
+from dashboard.plots.results import placement, sweep_curve, wob_series
+from dashboard.plots.style import decimate
+from dashboard.plots.well import section_azimuth
+from dashboard.runs.cache import RESULTS
+from dashboard.runs.jobs import Job, detf_job, sweeps_job
 from dashboard.app import App
 from engine.case import parse_case
 from engine.readers.tables import MAX_SURVEY_BYTES
@@ -44,14 +49,14 @@ def quick_app() -> App:
 
 @pytest.fixture
 def app():
-    runs.RESULTS.clear()
+    RESULTS.clear()
     return quick_app()
 
 
 @pytest.fixture(scope="module")
 def ran_app():
     """An app after one Run (shared by the read-only tests below)."""
-    runs.RESULTS.clear()
+    RESULTS.clear()
     a = quick_app()
     assert a.run(blocking=True)
     assert a.runner.status.startswith("Done"), a.runner.status
@@ -133,12 +138,12 @@ def test_run_produces_all_four_plot_families(ran_app):
     assert s.placement.overlay["peaks_m"]
     assert list(s.sweep.table["value"]) == pytest.approx([12.0, 16.0, 20.0])
     assert s.profile.md.size > 100
-    wob = plots.wob_series(s.detf, "si", transient=1.0)
+    wob = wob_series(s.detf, "si", transient=1.0)
     curves = [el for el in wob if type(el).__name__ == "Curve"]
     assert {c.label for c in curves} == {"with tool", "without tool"}
     tool = next(c for c in curves if c.label == "with tool")
     assert tool.dimension_values("wob").max() == pytest.approx(s.detf.tool.wob.max() / 1e3)
-    place = plots.placement(s.placement, "field")
+    place = placement(s.placement, "field")
     assert any(type(el).__name__ == "ErrorBars" for el in place)
     assert any(type(el).__name__ == "VLine" for el in place)
     # The live plots received the results: the page's WOB figure holds the tool's series (decimated, in kN).
@@ -149,11 +154,11 @@ def test_run_produces_all_four_plot_families(ran_app):
 
 def test_rerun_of_an_unchanged_case_is_served_from_the_cache(ran_app):
     """Re-running the same case takes no engine run: every job is a cache hit (well under a second)."""
-    hits = runs.RESULTS.hits
+    hits = RESULTS.hits
     t0 = time.perf_counter()
     assert ran_app.run(blocking=True)
     assert time.perf_counter() - t0 < 0.5
-    assert runs.RESULTS.hits >= hits + 3
+    assert RESULTS.hits >= hits + 3
     assert "from cache" in ran_app.runner.status
 
 
@@ -168,9 +173,9 @@ def test_the_runs_two_sweeps_share_a_pool_but_are_cached_each(app):
     assert app.session.placement is placement
     assert app.session.sweep is not sweep and list(app.session.sweep.table["value"]) == [14.0, 18.0, 22.0]
     case = app.session.case
-    job = runs.sweeps_job(case, [("placement", {"key": "oscillator.distance_from_bit", "values": [100.0, 200.0],
-                                                 "series": None}),
-                                 ("sweep", {"key": "oscillator.frequency", "values": [12.0], "series": None})], "x")
+    job = sweeps_job(case, [("placement", {"key": "oscillator.distance_from_bit", "values": [100.0, 200.0],
+                                            "series": None}),
+                            ("sweep", {"key": "oscillator.frequency", "values": [12.0], "series": None})], "x")
     shown = job.partial([("sweep", sweep.table.iloc[0].to_dict())])
     assert set(shown) == {"sweep"} and len(shown["sweep"].table) == 1
 
@@ -219,7 +224,7 @@ def test_a_second_run_while_running_is_refused(app):
 
 def test_two_sessions_run_at_once():
     """Two sessions (two apps) run their studies in parallel threads and both finish: nothing global blocks."""
-    runs.RESULTS.clear()
+    RESULTS.clear()
     a, b = quick_app(), quick_app()
     b.session.update({"oscillator.frequency": 18.0})
     assert a.run() and b.run()
@@ -238,7 +243,7 @@ def test_parameter_sweep_with_a_family_of_curves(app):
     t = app.session.sweep.table
     assert sorted(set(t["series"])) == pytest.approx([2e7, 4e7])
     assert len(t) == 4
-    curves = [el for el in plots.sweep_curve(app.session.sweep) if type(el).__name__ == "Curve"]
+    curves = [el for el in sweep_curve(app.session.sweep) if type(el).__name__ == "Curve"]
     assert len(curves) == 2 and "20 MN/m" in curves[0].label
 
 
@@ -382,7 +387,7 @@ def test_decimation_keeps_the_extremes():
     """Min-max decimation of 100 000 samples to 2 000 keeps the global max and min exactly."""
     t = np.linspace(0, 10, 100_000)
     y = np.sin(2 * np.pi * 15 * t) + 0.01 * t
-    x2, y2 = plots.decimate(t, y, 2000)
+    x2, y2 = decimate(t, y, 2000)
     assert len(x2) <= 2000 and y2.max() == y.max() and y2.min() == y.min()
     assert np.all(np.diff(x2) > 0)
 
@@ -400,7 +405,7 @@ def test_cancel_mid_run_publishes_nothing_and_resets_the_progress_bar(ran_app):
 
     def cancelled(progress, cancel):
         raise study.Cancelled()
-    jobs = [runs.detf_job(a.session.case), runs.Job("Placement sweep", "placement", cancelled, 1)]
+    jobs = [detf_job(a.session.case), Job("Placement sweep", "placement", cancelled, 1)]
     assert a.runner.start(jobs, blocking=True)
     assert "cancelled" in a.runner.status.lower()
     assert (a.session.detf, a.session.placement, a.session.sweep) == old
@@ -482,7 +487,7 @@ def test_recommendation_text_is_in_the_display_units(ran_app):
         assert "klbf" in report[report.index("Recommended placement"):][:600]
     finally:
         s.units = "si"
-    from dashboard.wording import pm
+    from dashboard.sentences import pm
     assert pm(34_430.0, 13.3, "force", "field") == "7.74 ± 0.003 klbf"
 
 
@@ -491,7 +496,7 @@ def test_placement_family_has_a_legend_and_the_recommendation_names_its_curve(ap
     value and unit (a legend, as in the parameter sweep), and the recommendation says which curve it uses."""
     app.placement_settings.param.update(series_key="oscillator.shock_tool_stiffness", series_values="20, 40")
     assert app.run(blocking=True), app.session.alert
-    place = plots.placement(app.session.placement, "si", current=201.0)
+    place = placement(app.session.placement, "si", current=201.0)
     labels = {el.label for el in place if type(el).__name__ == "Curve"}
     assert labels == {"Shock-tool stiffness 20 MN/m", "Shock-tool stiffness 40 MN/m"}
     assert any(el.label == "recommended (first curve)" for el in place)
@@ -503,13 +508,13 @@ def test_plot_labels_sit_outside_the_data(ran_app):
     """Labels are in head/footroom: the WOB means and 'start-up' above or below all WOB samples; on the
     placement plot 'recommended' is above every DETF ± error, on another row than 'current'."""
     s = ran_app.session
-    wob = plots.wob_series(s.detf, "si", transient=1.0)
+    wob = wob_series(s.detf, "si", transient=1.0)
     w = np.concatenate([s.detf.tool.wob, s.detf.baseline.wob]) / 1e3
     texts = {el.text: el.y for el in wob if type(el).__name__ == "Text"}
     for t, y in texts.items():
         if t.startswith("mean") or t.startswith("start-up"):
             assert y > w.max() or y < w.min(), t
-    place = plots.placement(s.placement, "si", current=201.0)
+    place = placement(s.placement, "si", current=201.0)
     t = s.placement.table
     top = ((t["detf_N"] + t["detf_err_N"]).max()) / 1e3
     texts = {el.text.strip(): el.y for el in place if type(el).__name__ == "Text"}
@@ -557,7 +562,7 @@ def test_dropper_accepts_any_type_and_is_cleared_after_a_refusal(app):
 def test_string_errors_use_table_rows_and_joints_must_be_whole(app):
     """Engine messages 'string[0].od' read 'row 1 (at the bit), OD (mm)'; 2.5 joints is refused with a
     message (not truncated to 2); Insert with no row selected asks for a selection and changes nothing."""
-    from dashboard.string_view import row_wording
+    from dashboard.views.string import row_wording
 
     assert row_wording("string[0].od: 300 mm does not fit", "si").startswith("row 1 (at the bit), OD (mm)")
     assert row_wording("string[2].length: bad").startswith("row 3, Length (m)")
@@ -599,7 +604,7 @@ def test_distance_inside_the_mwd_limit_is_a_yellow_note(app):
 def test_vertical_section_azimuth_box_shows_the_value_used(app):
     """With the azimuth left blank the box shows the azimuth the plot uses (towards the bit), e.g. '30.0'."""
     view = app.trajectory
-    az = plots.section_azimuth(app.session.trajectory)
+    az = section_azimuth(app.session.trajectory)
     assert f"{az:.1f}" in view.azimuth_box.placeholder
     view.azimuth_box.value = "45"
     assert view.vs_azimuth == 45.0
@@ -670,8 +675,8 @@ def test_placement_family_legend_reaches_the_report_png(ran_app):
     curve with its value and unit."""
     import holoviews as hv
 
-    place = plots.placement(_family_sweep(), "si", "matplotlib", current=201.0)
-    exports._load_matplotlib()
+    place = placement(_family_sweep(), "si", "matplotlib", current=201.0)
+    exports.load_matplotlib()
     fig = hv.renderer("matplotlib").get_plot(place).state
     legend = fig.axes[0].get_legend()
     assert legend is not None
@@ -719,7 +724,7 @@ def test_trajectory_and_string_have_export_bars_and_the_stations_csv(app):
         layout = view.__panel__()
         assert any(obj is view.export_bar.download for obj in layout.select(type(view.export_bar.download)))
     frame = pd.read_csv(io.BytesIO(exports.export("trajectory", "csv", app.session)))
-    az = plots.section_azimuth(app.session.trajectory)
+    az = section_azimuth(app.session.trajectory)
     vs_col = "Vertical section (m)"
     assert list(frame.columns) == ["MD (m)", "Inc (deg)", "Azi (deg)", "TVD (m)", "North (m)", "East (m)",
                                    "DLS (°/30m)", vs_col]
@@ -763,9 +768,9 @@ def test_sweep_legend_sits_outside_the_data(ran_app):
     """A parameter sweep's legend is placed right of the axes (bokeh and matplotlib), so it never covers a
     point (inside, at the top right, it hid the 22 Hz point of a frequency sweep)."""
     s = ran_app.session
-    exports._load_matplotlib()
+    exports.load_matplotlib()
     for backend in ("bokeh", "matplotlib"):
-        obj = plots.sweep_curve(s.sweep, "si", backend)
+        obj = sweep_curve(s.sweep, "si", backend)
         assert obj.opts.get("plot", backend).kwargs["legend_position"] == "right"
 
 

@@ -1,7 +1,7 @@
 """The dashboard's tool picker and its 'where the gain comes from' tab, driven without a server."""
 import pytest
 
-from dashboard import runs
+from dashboard.runs.jobs import run_detf
 from dashboard.app import App
 
 
@@ -28,7 +28,7 @@ def test_gain_tab_shows_the_budget_after_a_detf_run():
     app = App()
     assert app.gain.gain() is None and app.gain.text.object == ""
     app.session.update({"numerics.duration": 6.0, "numerics.transient": 2.0})
-    d = runs.run_detf(app.session.case)
+    d = run_detf(app.session.case)
     app.session.set_result("detf", d, app.session.case)
     g = app.gain.gain()
     assert g is not None and g.budget["balance_N"] == pytest.approx(d.value, rel=1e-6)

@@ -11,8 +11,10 @@ import panel as pn
 import pytest
 
 from conftest import STUDY_CASE
-from dashboard import runs, uploads
+from dashboard import uploads
 from dashboard.app import App
+from dashboard.runs.cache import BASELINES, RESULTS
+from dashboard.runs.queue import RunQueue
 from dashboard.text import plain
 from engine import study
 
@@ -24,7 +26,7 @@ def test_queue_runs_at_most_slots_at_once_first_come_first_served():
     """Six runs on a two-slot queue: never more than two at once, started in the order they asked, and each
     waiting run told its place (1 = next). Each run asks only once the one before it holds a slot or has been
     told its place (no sleeps to race on a loaded machine)."""
-    q = runs.RunQueue(slots=2)
+    q = RunQueue(slots=2)
     active, peak, order, places = [0], [0], [], {}
     lock = threading.Lock()
     go = threading.Event()  # the first two hold their slots until every run has asked
@@ -59,7 +61,7 @@ def test_queue_runs_at_most_slots_at_once_first_come_first_served():
 
 
 def test_a_lone_run_borrows_a_free_second_slot_but_not_one_someone_waits_for():
-    q = runs.RunQueue(slots=2)
+    q = RunQueue(slots=2)
     q.acquire(threading.Event())
     assert q.borrow(1) == 1  # free, and nobody waits
     q.release(1)
@@ -79,7 +81,7 @@ def test_a_lone_run_borrows_a_free_second_slot_but_not_one_someone_waits_for():
 
 
 def test_cancel_leaves_the_queue_at_once():
-    q = runs.RunQueue(slots=1)
+    q = RunQueue(slots=1)
     q.acquire(threading.Event())
     cancel = threading.Event()
     result = []
@@ -107,10 +109,10 @@ def test_waiting_session_is_told_its_place_and_runs_after():
     assert app.session.update(QUICK)
     app.placement_settings.param.update(start=75.0, stop=150.0, count=2)
     app.sweep_settings.param.update(count=2)
-    q = runs.RunQueue(slots=1)
+    q = RunQueue(slots=1)
     app.runner.queue = q
     q.acquire(threading.Event())
-    runs.RESULTS.clear()
+    RESULTS.clear()
     assert app.run()
     deadline = time.time() + 10
     while "place 1 in the queue" not in app.runner.status and time.time() < deadline:
@@ -126,8 +128,8 @@ def test_destroyed_session_stops_its_run():
     nothing more is posted to the gone session."""
     app = App()
     assert app.session.update({"numerics.transient": 1.0, "numerics.duration": 60.0})
-    runs.RESULTS.clear()
-    runs.BASELINES.clear()
+    RESULTS.clear()
+    BASELINES.clear()
     assert app.run()
     time.sleep(1.0)
     t0 = time.perf_counter()
@@ -156,8 +158,8 @@ def test_shared_cache_keeps_one_sessions_notes_from_another(tmp_path):
         assert s.session.update(QUICK)
         s.placement_settings.param.update(start=75.0, stop=150.0, count=2)
         s.sweep_settings.param.update(count=2)
-    runs.RESULTS.clear()
-    runs.BASELINES.clear()
+    RESULTS.clear()
+    BASELINES.clear()
     assert a.run(blocking=True) and b.run(blocking=True)
     assert "from cache" in b.runner.status
     notes = b.session.placement.notes + b.session.detf.tool.notes + b.session.detf.baseline.notes

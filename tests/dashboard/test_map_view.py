@@ -9,8 +9,9 @@ import holoviews as hv
 import numpy as np
 import pytest
 
-from dashboard import map_view
 from dashboard.app import App
+from dashboard.plots.design_map import band, heat_map
+from dashboard.views.design_map import MapExportBar, band_frame, map_frame
 from engine.parallel import clusters, executors
 from engine.parallel.clusters import configured
 
@@ -55,14 +56,14 @@ def test_heat_map_draws_lines_cells_and_region(app):
     """The heat map overlays the grid (QuadMesh), one curve per ¼λ peak / ½λ dip present in the grid, the best
     cell and the robust region's box; the band plot an Area from P10 to P90 around the case's own curve."""
     dm, u = app.design.results.design_map, app.design.results.uncertainty
-    fig = map_view.heat_map(dm, "si")
+    fig = heat_map(dm, "si")
     kinds = [type(el).__name__ for el in fig]
     assert kinds[0] == "QuadMesh" and "Bounds" in kinds and kinds.count("Scatter") == 2
     assert kinds.count("Curve") == sum(1 for name in ("peaks_m", "dips_m")
                                        for n in range(max(len(r[name]) for r in dm.lines))
                                        if any(len(r[name]) > n and 62.5 <= r[name][n] <= 162.5 for r in dm.lines))
     hv.render(fig, backend="bokeh")
-    b = map_view.band(u, "si")
+    b = band(u, "si")
     area = [el for el in b if isinstance(el, hv.Area)][0]
     assert np.allclose(area.dimension_values(1), u.p10 / 1e3) and np.allclose(area.dimension_values(2), u.p90 / 1e3)
     assert any(isinstance(el, hv.Curve) and el.label == "this case" for el in b)
@@ -72,10 +73,10 @@ def test_heat_map_draws_lines_cells_and_region(app):
 def test_exports_of_map_and_band(app):
     """Both plots export as PNG, SVG, HTML and CSV (the CSV in display units, a row per cell / per value)."""
     s = app.session
-    bars = [map_view._Export("map", s, lambda be: map_view.heat_map(app.design.results.design_map, s.units, be),
-                             lambda: map_view.map_frame(app.design.results.design_map, s.units)),
-            map_view._Export("band", s, lambda be: map_view.band(app.design.results.uncertainty, s.units, be),
-                             lambda: map_view.band_frame(app.design.results.uncertainty, s.units))]
+    bars = [MapExportBar("map", s, lambda be: heat_map(app.design.results.design_map, s.units, be),
+                         lambda: map_frame(app.design.results.design_map, s.units)),
+            MapExportBar("band", s, lambda be: band(app.design.results.uncertainty, s.units, be),
+                         lambda: band_frame(app.design.results.uncertainty, s.units))]
     for bar in bars:
         for fmt, head in (("png", b"\x89PNG"), ("svg", b"<?xml"), ("html", b"<!DOCTYPE html>")):
             bar.fmt = fmt
@@ -114,9 +115,7 @@ def test_runs_go_to_a_dask_cluster_and_give_the_same_map(app):
         assert "dask scheduler tcp://127" in m.where.object and "2 worker threads" in m.where.object
         assert np.array_equal(m.results.design_map.detf, before.detf)
     finally:
-        ex = clusters._SHARED.pop(cluster.scheduler_address, None)
-        if ex is not None:
-            ex.close()
+        clusters.close_shared()  # the tab's connection to this cluster (shared process-wide) goes with it
         client.close()
         cluster.close()
         m.offer(configured({}))

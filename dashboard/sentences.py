@@ -1,4 +1,5 @@
-"""Sentences for the user built from the engine's numbers, in the session's display units.
+"""Sentences and numbers for the user, in the session's display units: a value with its error ('7.74 ± 0.003
+klbf'), the DETF line of the results, a placement recommendation, and numbers for tables ('13,563').
 
 The engine's `recommendation["reason"]` is worded in SI; the recommendation in the session's units comes from
 `engine.wording` (shared with the CLI's --units field), from the recommendation's numbers.
@@ -7,7 +8,7 @@ from __future__ import annotations
 
 from dashboard import units as U
 from engine import wording as engine_wording
-from engine.wording import err_text, number  # noqa: F401  (re-exported for the views)
+from engine.wording import err_text, number
 
 
 def pm(value_si: float, err_si: float, dim: str, system: str) -> str:

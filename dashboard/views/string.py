@@ -11,9 +11,9 @@ import pandas as pd
 import panel as pn
 import param
 
-from dashboard import plots
 from dashboard import units as U
-from dashboard.common import ExportBar, HEADER_WRAP, Text, framewise
+from dashboard.common import HEADER_WRAP, ExportBar, Text, framewise
+from dashboard.plots.well import string_diagram
 from dashboard.text import plain
 from engine.case import COMPONENT_KEYS
 
@@ -73,7 +73,7 @@ class StringView(pn.viewable.Viewer):
         self.session = session
         self.library = load_library()
         self.source = Text("", sizing_mode="stretch_width", margin=(0, 10),
-                                       styles={"font-size": "0.85em", "color": "#555"})
+                           styles={"font-size": "0.85em", "color": "#555"})
         self.param.library_item.objects = list(self.library)
         self.library_item = next(iter(self.library))
         # Headers wrap (and carry no sort arrow), so the units in them are never cut to "Linear …".
@@ -95,7 +95,7 @@ class StringView(pn.viewable.Viewer):
         self.export_bar = ExportBar("string", session)
         self.totals = Text(self._totals(), sizing_mode="stretch_width", margin=(0, 10))
         self._pipe = hv.streams.Pipe(data=self._payload())
-        self.diagram = hv.DynamicMap(lambda data: framewise(plots.string_diagram(**data)), streams=[self._pipe])
+        self.diagram = hv.DynamicMap(lambda data: framewise(string_diagram(**data)), streams=[self._pipe])
         self._show_source()
         session.param.watch(self._refresh, ["case", "units"])
         session.param.watch(lambda *e: self._show_source(), "units")

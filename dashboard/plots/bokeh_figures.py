@@ -1,4 +1,5 @@
-"""The live results plots of the page as native Bokeh figures, drawn from the layouts in `dashboard.plots`.
+"""The live result plots of the page as native Bokeh figures, drawn from the layouts in `plots.layouts` (the
+exports draw the same layouts with HoloViews, `plots.results`).
 
 A figure is built once with a fixed set of renderers; `show(layout)` only replaces its data sources' columns
 and a few scalar properties (title, axis labels, ranges, shaded spans). Nothing in a figure's model graph
@@ -15,7 +16,7 @@ from bokeh.models import BoxAnnotation, ColumnDataSource, HoverTool, Legend, Leg
 from bokeh.core.properties import field
 from bokeh.plotting import figure
 
-from dashboard.plots import ACCENT, BASE, DIP, GREY, HEIGHT, PEAK, TOOL
+from dashboard.plots.style import ACCENT, BASE, DIP, GREY, HEIGHT, PEAK, TOOL
 
 _TEXT = ("x", "y", "text", "color", "size", "align", "baseline")
 _LINES = ("x0", "y0", "x1", "y1", "color", "dash", "width", "alpha")

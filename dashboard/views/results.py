@@ -1,14 +1,19 @@
-"""Result panels: WOB comparison, DETF vs placement, DETF vs another parameter, static profile, each with an
-export bar. The first three are native Bokeh figures (dashboard/figures.py) whose data is replaced in place;
-they draw a run's results as they arrive (the runner's `partial`: the WOB comparison first, then each sweep
-point), and the session's results when it ends. The static profile is a DynamicMap fed by a Pipe."""
+"""The result tabs: Results (the WOB comparison and DETF against placement), Parameter sweep (DETF against
+another parameter) and Static profile, each plot with an export bar.
+
+The WOB, placement and sweep plots are native Bokeh figures (`plots.bokeh_figures`) whose data is replaced in
+place; they draw a run's results as they arrive (the runner's `partial`: the WOB comparison first, then each
+sweep point), and the session's results when it ends. The static profile is a DynamicMap fed by a Pipe."""
 from __future__ import annotations
 
 import holoviews as hv
 import panel as pn
 
-from dashboard import figures, plots, wording
+from dashboard import sentences
 from dashboard.common import ExportBar, Text, framewise
+from dashboard.plots import bokeh_figures
+from dashboard.plots.layouts import placement_layout, sweep_layout, wob_layout
+from dashboard.plots.results import static_profile
 
 
 class _Live:
@@ -50,8 +55,8 @@ class ResultsView(pn.viewable.Viewer):
     def __init__(self, session, runner=None, **params):
         super().__init__(**params)
         self.session, self.runner = session, runner
-        self.wob = _Drawn(figures.WobFigure(), 340)
-        self.place = _Drawn(figures.CurveFigure("placement"), 340)
+        self.wob = _Drawn(bokeh_figures.WobFigure(), 340)
+        self.place = _Drawn(bokeh_figures.CurveFigure("placement"), 340)
         self.summary = Text(self._summary(), sizing_mode="stretch_width", margin=(0, 10))
         self._refresh()
         session.param.watch(self._refresh, ["detf", "placement", "units", "case"])
@@ -71,9 +76,9 @@ class ResultsView(pn.viewable.Viewer):
         detf, detf_case, placement = self._shown()
         lines = []
         if detf is not None:
-            lines.append(wording.detf_line(detf, detf_case, system))
+            lines.append(sentences.detf_line(detf, detf_case, system))
         if placement is not None and placement.recommendation:
-            head, text = wording.recommendation(placement.recommendation, system, placement)
+            head, text = sentences.recommendation(placement.recommendation, system, placement)
             lines.append(f"**{head}.** {text}")
         if any(s.is_stale(n) for n in ("detf", "placement")):
             lines.append("*The inputs changed since this run: press Run to update.*")
@@ -85,10 +90,10 @@ class ResultsView(pn.viewable.Viewer):
         detf, detf_case, placement = self._shown()
         transient = detf_case.numerics.transient if detf_case is not None else None
         # No pn.io.hold here: from a callback a run thread posted, it lost whole updates of a second session.
-        self.wob.draw((detf, s.units), lambda: plots.wob_layout(detf, s.units, transient))
+        self.wob.draw((detf, s.units), lambda: wob_layout(detf, s.units, transient))
         # An edit (a new case) changes this plot only through the 'current' marker.
         current = s.case.oscillator.distance_from_bit if placement is not None else None
-        self.place.draw((placement, s.units, current), lambda: plots.placement_layout(placement, s.units, current))
+        self.place.draw((placement, s.units, current), lambda: placement_layout(placement, s.units, current))
         self.summary.object = self._summary()
 
     def __panel__(self):
@@ -110,7 +115,7 @@ class SweepView(pn.viewable.Viewer):
     def __init__(self, session, settings, sweep_button, runner=None, **params):
         super().__init__(**params)
         self.session, self.settings, self.sweep_button, self.runner = session, settings, sweep_button, runner
-        self.live = _Drawn(figures.CurveFigure("sweep", 400), 400)
+        self.live = _Drawn(bokeh_figures.CurveFigure("sweep", 400), 400)
         self._refresh()
         session.param.watch(self._refresh, ["sweep", "units"])
         if runner is not None:
@@ -121,8 +126,8 @@ class SweepView(pn.viewable.Viewer):
 
         def layout():
             if sweep is not None and sweep.key == "oscillator.distance_from_bit":
-                return plots.placement_layout(sweep, system)
-            return plots.sweep_layout(sweep, system)
+                return placement_layout(sweep, system)
+            return sweep_layout(sweep, system)
         self.live.draw((sweep, system), layout)
 
     def __panel__(self):
@@ -141,8 +146,8 @@ class ProfileView(pn.viewable.Viewer):
     def __init__(self, session, **params):
         super().__init__(**params)
         self.session = session
-        self.top = _Live(lambda d: plots.static_profile(**d)[0], self._payload())
-        self.bottom = _Live(lambda d: plots.static_profile(**d)[1], self._payload())
+        self.top = _Live(lambda d: static_profile(**d)[0], self._payload())
+        self.bottom = _Live(lambda d: static_profile(**d)[1], self._payload())
         session.param.watch(self._refresh, ["profile", "units"])
 
     def _payload(self):

@@ -5,11 +5,10 @@ from __future__ import annotations
 import panel as pn
 import param
 
-from dashboard import plots
-from dashboard.exports import trajectory_frame
-from dashboard.forms import QuantityForm, TypedBox, quantity
 from dashboard import uploads
-from dashboard.common import ExportBar, HEADER_WRAP, Live, Text
+from dashboard.common import HEADER_WRAP, ExportBar, Live, Text
+from dashboard.forms import QuantityForm, TypedBox, quantity
+from dashboard.plots.well import section_azimuth, trajectory_frame, trajectory_plots
 from dashboard.text import plain, quote
 from engine.errors import InputError
 from engine.readers.surveys import read_survey
@@ -98,7 +97,7 @@ class TrajectoryView(QuantityForm):
         self.session.update({"name": text})
 
     def _used_azimuth(self) -> float:
-        return plots.section_azimuth(self.session.trajectory) if self.vs_azimuth is None else self.vs_azimuth
+        return section_azimuth(self.session.trajectory) if self.vs_azimuth is None else self.vs_azimuth
 
     def _on_azimuth_text(self, event):
         text = (event.new or "").strip().replace("°", "")
@@ -140,8 +139,8 @@ class TrajectoryView(QuantityForm):
 
     @staticmethod
     def _plot(data):
-        return plots.trajectory_plots(data["traj"], data["system"], "bokeh", azimuth=data["azimuth"],
-                                      bit_depth=data["bit_depth"])
+        return trajectory_plots(data["traj"], data["system"], "bokeh", azimuth=data["azimuth"],
+                                bit_depth=data["bit_depth"])
 
     @param.depends("vs_azimuth", watch=True)
     def _refresh(self, *events):

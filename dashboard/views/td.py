@@ -1,115 +1,30 @@
 """Torque & drag tab: the buckling profile, the broomstick chart with measured hookloads, and the friction
 calibration ("use these friction factors" sets them in the case).
 
-Plots are pure functions (result in, HoloViews out, bokeh or matplotlib) like `dashboard.plots`; the view
-keeps its own results (chart, measured points, fit) and exports each plot as PNG/SVG/HTML/CSV.
+The plots are drawn by `plots.td`; the view keeps its own results (chart, measured points, fit) and exports
+each plot as PNG/SVG/HTML/CSV.
 """
 from __future__ import annotations
 
 import io
 
-import holoviews as hv
-import numpy as np
 import pandas as pd
 import panel as pn
 import param
 
 from dashboard import exports, uploads
 from dashboard import units as U
-from dashboard.plots import (ACCENT, BASE, DIP, GREY, PALETTE, TOOL, _frame_opts, _line, _opts, _span, _vline, decimate,
-                             placeholder)
 from dashboard.common import ExportBar, Live, Text
+from dashboard.plots.td import broomstick_plot, buckling_profile
 from dashboard.text import plain
 from engine.errors import InputError
 
-SIN_COLOR, HEL_COLOR = "#e6ab02", "#d73027"
-MODE_DASH = {"pickup": "solid", "rotating": "dotted", "slackoff": "dashed"}
-MODE_MARKER = {"pickup": "triangle", "slackoff": "inverted_triangle", "rotating": "circle"}
-MPL_MARKER = {"pickup": "^", "slackoff": "v", "rotating": "o"}
-MAX_POINTS = 1200  # per curve on screen
 TD_PLOTS = {"buckling": "Buckling profile", "broomstick": "Broomstick chart"}
 
 
 def _tool_md(case):
     osc = getattr(case, "oscillator", None)
     return None if osc is None else case.bit_depth - osc.distance_from_bit
-
-
-def buckling_profile(td, system="si", backend="bokeh", tool_md=None, casing_shoe=None):
-    """Tension along MD with the sinusoidal and helical critical loads drawn on the compression side
-    (as −F_s, −F_h), buckled intervals shaded, the oscillator (dash-dot) and the bit (solid) marked."""
-    lu, fu = U.label("length", system), U.label("force", system)
-    md = hv.Dimension("md", label="MD", unit=lu)
-    force = hv.Dimension("force", label="Axial force (+ tension)", unit=fu)
-    if td is None or td.helical_load is None:
-        return placeholder("No static profile", backend, md, force)
-    fl, ff = U.factor("length", system), U.factor("force", system)
-    x = td.md * fl
-
-    def curve(values, label, color, dash="solid"):
-        # Min-max decimation keeps each curve's extremes; ~1 m grid points are more than a page shows.
-        xs, ys = decimate(x, values * ff, MAX_POINTS)
-        return hv.Curve((xs, ys), md, force, label=label).opts(**_line(backend, color, dash))
-
-    parts = []
-    for top, bottom, state in td.intervals:
-        parts.append(_span(top * fl, bottom * fl, backend, SIN_COLOR if state == "sinusoidal" else HEL_COLOR, 0.18))
-    parts += [
-        curve(td.tension, "tension", ACCENT),
-        curve(-td.sinusoidal_load, "sinusoidal buckling load (compression)", SIN_COLOR, "dashed"),
-        curve(-td.helical_load, "helical buckling load (compression)", HEL_COLOR, "dashed"),
-        hv.HLine(0).opts(**_line(backend, GREY, "dotted", 1)),
-        _vline(td.md[-1] * fl, backend, "black", "solid", 2),
-    ]
-    if tool_md is not None:
-        parts.append(_vline(tool_md * fl, backend, TOOL, "dashdot", 2))
-    if casing_shoe is not None:
-        parts.append(_vline(casing_shoe * fl, backend, GREY, "dashed"))
-    lengths = td.buckled_lengths
-    # The critical loads are far larger in the lateral than any tension: keep the axis on the string's force.
-    finite = td.tension[np.isfinite(td.tension)]
-    lo, hi = (float(finite.min()), float(finite.max())) if len(finite) else (-1.0, 1.0)
-    pad = 0.15 * (hi - lo or 1.0)
-    title = (f"{td.mode} at WOB {td.wob * ff:.1f} {fu}: helical {lengths['helical'] * fl:.0f} {lu}, "
-             f"sinusoidal {lengths['sinusoidal'] * fl:.0f} {lu}"
-             + (f"; LOCK-UP at {td.lockup_md * fl:.0f} {lu}" if td.locked else ""))
-    return hv.Overlay(parts).opts(**_frame_opts(backend, title, legend_position="bottom_left", x=md, y=force,
-                                                ylim=((lo - pad) * ff, (hi + pad) * ff)))
-
-
-def broomstick_plot(table, measured=None, fitted=None, system="si", backend="bokeh"):
-    """Hookload against bit depth: one colour per open-hole friction factor, line style per mode (pickup
-    solid, rotating dotted, slack-off dashed); measured points as markers; the fitted curve in black."""
-    lu, fu = U.label("length", system), U.label("force", system)
-    depth = hv.Dimension("bit_depth", label="Bit depth (MD)", unit=lu)
-    hook = hv.Dimension("hookload", label="Hookload", unit=fu)
-    if table is None and measured is None:
-        return placeholder("Draw the broomstick (or upload measured hookloads)", backend, depth, hook)
-    fl, ff = U.factor("length", system), U.factor("force", system)
-    parts = []
-    if table is not None:
-        for k, (mu, rows) in enumerate(table.groupby("friction_open", sort=True)):
-            for mode in ("pickup", "rotating", "slackoff"):
-                label = f"μ {mu:g}" if mode == "pickup" else None
-                parts.append(hv.Curve((rows["bit_depth"] * fl, rows[mode] * ff), depth, hook,
-                                      **({"label": label} if label else {})).opts(
-                    **_line(backend, PALETTE[k % len(PALETTE)], MODE_DASH[mode], 1.6)))
-    if fitted is not None:
-        for mode in ("pickup", "rotating", "slackoff"):
-            parts.append(hv.Curve((fitted["bit_depth"] * fl, fitted[mode] * ff), depth, hook,
-                                  **({"label": "fit"} if mode == "pickup" else {})).opts(
-                **_line(backend, "black", MODE_DASH[mode], 2.4)))
-    if measured is not None:
-        for mode in ("pickup", "slackoff", "rotating"):
-            sel = np.array([m == mode for m in measured.mode])
-            if sel.any():
-                parts.append(hv.Scatter((measured.bit_depth[sel] * fl, measured.hookload[sel] * ff), depth, hook,
-                                        label=f"measured {mode}").opts(**_opts(
-                    backend, dict(color=DIP if mode == "pickup" else BASE if mode == "slackoff" else GREY),
-                    bokeh=dict(size=8, marker=MODE_MARKER[mode]), mpl=dict(s=30, marker=MPL_MARKER[mode]))))
-    return hv.Overlay(parts).opts(**_frame_opts(
-        backend, "Broomstick: pickup (solid), rotating off bottom (dotted), slack-off (dashed)", x=depth, y=hook,
-        legend_position="top_left"))
 
 
 class TorqueDragView(pn.viewable.Viewer):
@@ -134,7 +49,7 @@ class TorqueDragView(pn.viewable.Viewer):
         self.broom_live = Live(lambda d: broomstick_plot(**d), self._broom_payload(), 400)
         self.summary = Text(self._summary_text(), sizing_mode="stretch_width")
         self.fit_text = Text("Upload measured hookloads (CSV/XLSX: bit depth, hookload, mode; units "
-                                         "in the header), then **Fit**.", sizing_mode="stretch_width")
+                             "in the header), then **Fit**.", sizing_mode="stretch_width")
         self.upload = pn.widgets.FileInput(accept=".csv,.tsv,.txt,.xlsx", sizing_mode="stretch_width")
         self.upload.param.watch(self._on_upload, "value")
         self.draw_button = pn.widgets.Button(label="Draw broomstick", color="primary")
@@ -151,7 +66,7 @@ class TorqueDragView(pn.viewable.Viewer):
 
     # ---------------------------------------------------------------- actions
     def _frictions(self):
-        from engine.cli import parse_values
+        from engine.values import parse_values
 
         return parse_values(self.frictions, "dimensionless", "friction factors")
 
@@ -320,7 +235,7 @@ class TorqueDragView(pn.viewable.Viewer):
         if fmt == "csv":
             return self.data_frame(name).to_csv(index=False).encode()
         if fmt in ("png", "svg"):
-            exports._load_matplotlib()
+            exports.load_matplotlib()
             return exports.render(self.figure(name, "matplotlib"), fmt)
         return exports.render(self.figure(name, "bokeh"), fmt)
 

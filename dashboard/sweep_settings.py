@@ -1,129 +1,19 @@
-"""Oscillator inputs: placement, force, frequency, shock tool, force model; the tool's geometry; the
-placement-sweep range that the Run button uses."""
-from __future__ import annotations
+"""A sweep's range as the user sets it: the parameter, from, to, how many points and an optional second
+parameter (a family of curves), in display units; `spec()` gives the SI values the runs take, and
+`study_block()` / `apply_study()` write and read the case file's `study` block.
 
-import functools
+One form, three uses: the placement sweep of the Run button (key fixed), the parameter sweep tab (key chosen),
+and the two axes of the design map.
+"""
+from __future__ import annotations
 
 import numpy as np
 import panel as pn
 import param
 
 from dashboard import units as U
-from dashboard.common import Text
-from dashboard.forms import QuantityForm, quantity
-from engine.study import MIN_DISTANCE_FROM_BIT
-
-
-@functools.lru_cache(maxsize=16)
-def _tools_fitting(hole_diameter: float) -> tuple:
-    """(name, key) of the catalogue tools that fit a hole of `hole_diameter` (m). Cached: reading the catalogue
-    converts every record's units with pint (≈ 40 ms), and every edit of the case asks again."""
-    from engine.well.hydraulics import load_catalogue, tools_for_hole
-
-    tools = load_catalogue()
-    return tuple((tools[k]["name"], k) for k in tools_for_hole(hole_diameter, tools))
-
-
-class OscillatorView(QuantityForm):
-    """The hydraulic oscillator (pulser + shock tool) and where it sits."""
-
-    distance = quantity("oscillator.distance_from_bit")
-    force = quantity("oscillator.force_amplitude")
-    frequency = quantity("oscillator.frequency")
-    stiffness = quantity("oscillator.shock_tool_stiffness")
-    force_model = quantity("oscillator.force_model")
-    length = quantity("oscillator.length")
-    od = quantity("oscillator.od")
-    id = quantity("oscillator.id")
-    linear_mass = quantity("oscillator.linear_mass")
-    modulus = quantity("oscillator.youngs_modulus")
-
-    FIELDS = {"distance": "oscillator.distance_from_bit", "force": "oscillator.force_amplitude",
-              "frequency": "oscillator.frequency", "stiffness": "oscillator.shock_tool_stiffness",
-              "force_model": "oscillator.force_model", "length": "oscillator.length", "od": "oscillator.od",
-              "id": "oscillator.id", "linear_mass": "oscillator.linear_mass", "modulus": "oscillator.youngs_modulus"}
-
-    def __init__(self, session, **params):
-        super().__init__(session, **params)
-        self._info = Text(self._wave_text(), margin=(0, 10))
-        session.param.watch(lambda *e: setattr(self._info, "object", self._wave_text()), ["case", "units"])
-        # A catalogue tool by size (those that fit the hole), and the tool as it runs (from the flow rate).
-        self.tool_pick = pn.widgets.Select(name="Catalogue tool (fits the hole)", options=self._tool_options(),
-                                           value=session.case.oscillator and session.case.document["oscillator"]
-                                           .get("catalogue", ""), css_classes=["detf-tool-pick"])
-        self.tool_pick.param.watch(lambda e: self.pick_tool(e.new), "value")
-        self._tool = Text(self._tool_text(), margin=(0, 10), styles={"font-size": "0.9em"})
-        session.param.watch(self._on_case_tool, ["case", "units"])
-
-    def _tool_options(self) -> dict:
-        return {"none (the values below)": "", **dict(_tools_fitting(self.session.case.hole.bit_diameter))}
-
-    def pick_tool(self, key: str) -> bool:
-        """Use catalogue tool `key` ('' for none): its geometry, spring and hydraulics replace the tool's values,
-        so frequency and force follow the flow rate; with none, the values shown below stay as they are."""
-        current = self.session.case.document["oscillator"].get("catalogue", "")
-        if (key or "") == current:
-            return True
-        keys = ("length", "shock_tool_length", "od", "id", "linear_mass", "frequency", "force_amplitude",
-                "shock_tool_stiffness")
-        if not key:  # keep the tool as it runs now, as explicit values
-            osc = self.session.case.oscillator
-            return self.session.update({"oscillator.catalogue": None,
-                                        **{f"oscillator.{k}": getattr(osc, k) for k in keys}})
-        return self.session.update({"oscillator.catalogue": key, **{f"oscillator.{k}": None for k in keys}})
-
-    def _on_case_tool(self, *events):
-        options = self._tool_options()
-        if options != self.tool_pick.options:  # only a new hole size changes what fits
-            self.tool_pick.options = options
-        value = self.session.case.document["oscillator"].get("catalogue", "")
-        if value != self.tool_pick.value:
-            self.tool_pick.value = value
-        self._tool.object = self._tool_text()
-
-    def _tool_text(self) -> str:
-        from dashboard.text import plain
-
-        t, system = self.session.case.tool, self.session.units
-        if t is None:
-            return ""
-        fu = U.label("force", system)
-        parts = [f"Runs at **{t.frequency:.1f} Hz**, **{U.to_display(t.force_amplitude, 'force', system):.1f} {fu}**"]
-        if t.pressure_drop is not None:
-            parts.append(f"pulse {t.pressure_drop / 1e6:.2f} MPa, pump-open force "
-                         f"{U.to_display(t.pump_open_force, 'force', system):.1f} {fu}")
-        src = "; ".join(f"{k}: {plain(v)}" for k, v in t.sources.items()
-                        if k in ("frequency", "force_amplitude", "pressure_drop"))
-        notes = [plain(n) for n in (*t.warnings, *t.assumptions)]
-        return ", ".join(parts) + f". *{src}*" + "".join(f"\n\n⚠ {n}" for n in notes)
-
-    def _wave_text(self) -> str:
-        from engine.study import quarter_wave_lines
-
-        case, system = self.session.case, self.session.units
-        try:
-            lines = quarter_wave_lines(case, 500.0)
-        except Exception:  # a string shorter than 500 m: no overlay text
-            return ""
-        lam = U.to_display(lines["wavelength_m"], "length", system)
-        c = U.to_display(lines["wave_speed_m_s"], "length", system)
-        u = U.label("length", system)
-        mind = U.to_display(MIN_DISTANCE_FROM_BIT, "length", system)
-        return (f"Wave speed near the bit ≈ {c:,.0f} {u}/s, so λ = c/f ≈ **{lam:,.0f} {u}**: DETF peaks are "
-                f"expected near odd ¼λ ({lam / 4:,.0f}, {3 * lam / 4:,.0f} {u}) and dips near ½λ multiples. "
-                f"Keep the tool ≥ {mind:,.0f} {u} from the bit (MWD).")
-
-    def __panel__(self):
-        w = self.widget
-        return pn.Column(
-            pn.pane.Markdown("#### Oscillator", margin=(0, 10)),
-            self.tool_pick, self._tool,
-            w("distance"), w("force"), w("frequency"), w("stiffness"), w("force_model"),
-            self._info,
-            pn.Card(w("length"), w("od"), w("id"), w("linear_mass"), w("modulus"),
-                    title="Tool geometry", collapsed=True, sizing_mode="stretch_width"),
-            sizing_mode="stretch_width",
-        )
+from dashboard.forms import fmt_number
+from dashboard.state import QUANTITIES, SWEEPABLE
 
 
 class SweepSettings(pn.viewable.Viewer):
@@ -140,12 +30,9 @@ class SweepSettings(pn.viewable.Viewer):
     series_values = param.String(default="", doc="Values of the second parameter, comma-separated, display units.")
 
     def __init__(self, session, keys, prefix="sweep", **params):
-        from dashboard.state import QUANTITIES, SWEEPABLE
-
-        self._quantities, self._sweepable = QUANTITIES, SWEEPABLE
         super().__init__(**params)
         self.session = session
-        self._prefix = prefix  # css class prefix: a stable hook for browser tests
+        self.prefix = prefix  # "placement": the Run button's sweep; also the css prefix browser tests hook on
         self.param.key.objects = {QUANTITIES[k][0]: k for k in keys}
         self.param.series_key.objects = {"none": "none", **{QUANTITIES[k][0]: k for k in SWEEPABLE}}
         self.key = keys[0]
@@ -155,11 +42,11 @@ class SweepSettings(pn.viewable.Viewer):
         session.param.watch(self._on_units, "units")
 
     def _dim(self, key):
-        return self._quantities[key][1]
+        return QUANTITIES[key][1]
 
     @param.depends("key", watch=True)
     def _reset_range(self):
-        lo, hi, n = self._sweepable[self.key]
+        lo, hi, n = SWEEPABLE[self.key]
         dim, system = self._dim(self.key), self.session.units
         self._exact = {}
         self.param.update(start=U.to_display(lo, dim, system), stop=U.to_display(hi, dim, system), count=n)
@@ -179,8 +66,6 @@ class SweepSettings(pn.viewable.Viewer):
     def _on_units(self, event):
         """Show the range in the new units, rounded for reading (246.06 ft, not 246.062992126), while the
         exact SI ends are kept: an untouched range sweeps the same values after SI -> field -> SI."""
-        from dashboard.forms import fmt_number
-
         old, new = event.old, event.new
         dim = self._dim(self.key)
         values = {}
@@ -214,11 +99,10 @@ class SweepSettings(pn.viewable.Viewer):
     def spec(self) -> dict:
         """{'key', 'values' (SI list), 'series' (None or (key, SI list))}; raises ValueError on bad text."""
         system = self.session.units
-        dim = self._dim(self.key)
         values = [float(v) for v in np.linspace(self._si("start", system), self._si("stop", system), self.count)]
         if self.key in ("drilling.rop_ref", "oscillator.frequency", "oscillator.shock_tool_stiffness",
                         "drilling.wob", "oscillator.force_amplitude") and min(values) <= 0:
-            raise ValueError(f"{self._quantities[self.key][0]}: the range must be above zero")
+            raise ValueError(f"{QUANTITIES[self.key][0]}: the range must be above zero")
         series = None
         if self.series_key != "none":
             if self.series_key == self.key:
@@ -240,7 +124,7 @@ class SweepSettings(pn.viewable.Viewer):
         Raises ValueError on bad settings (as spec())."""
         spec = self.spec()
         out = {}
-        if self._prefix == "placement":
+        if self.prefix == "placement":
             v = spec["values"]
             out.update(placement_start=v[0], placement_stop=v[-1],
                        placement_step=(v[-1] - v[0]) / (len(v) - 1) if len(v) > 1 else 1.0)
@@ -254,10 +138,8 @@ class SweepSettings(pn.viewable.Viewer):
 
     def apply_study(self, block: dict) -> None:
         """Show the set-up of a case's `study` block (SI) in the boxes; keys not for this sweep are ignored."""
-        from dashboard.forms import fmt_number
-
         system = self.session.units
-        if self._prefix == "placement":
+        if self.prefix == "placement":
             if "placement_start" not in block:
                 return
             key, lo = "oscillator.distance_from_bit", block["placement_start"]
@@ -289,7 +171,7 @@ class SweepSettings(pn.viewable.Viewer):
 
     def __panel__(self):
         widgets = []
-        css = lambda name: [f"detf-{self._prefix}-{name}"]  # noqa: E731
+        css = lambda name: [f"detf-{self.prefix}-{name}"]  # noqa: E731
         if len(self.param.key.objects) > 1:
             widgets.append(pn.widgets.Select.from_param(self.param.key, label="Parameter", css_classes=css("key")))
         widgets += [pn.Row(pn.widgets.FloatInput.from_param(self.param.start, width=110, css_classes=css("start")),

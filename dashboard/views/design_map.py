@@ -1,126 +1,31 @@
-"""Design map and uncertainty: DETF over placement × a second parameter as a heat map (quarter-wave lines as
-curves, best cell and robust region marked), and the P10–P90 band around the placement curve — run here or
-on one of the dask clusters the server's operator configured (`engine.parallel.clusters.configured`: the page picks
-a name, never an address, since a dask client unpickles what its cluster sends).
-
-    heat_map(dmap, system, backend)      pure plot functions (HoloViews), for the view and the exports
-    band(unc, system, backend)
-    MapView(session)                     the tab
+"""The "Design map & uncertainty" tab: DETF over placement × a second parameter (a heat map) and the P10–P90
+band around the placement curve, run here or on one of the dask clusters the server's operator configured
+(`engine.parallel.clusters.configured`: the page picks a name, never an address, since a dask client unpickles
+what its cluster sends). The plots are drawn by `plots.design_map`; this module holds the tab, its runner and
+the data behind its exports.
 """
 from __future__ import annotations
 
 import io
 import os
 
-import holoviews as hv
-import numpy as np
 import pandas as pd
 import panel as pn
 import param
 
-from dashboard import exports, plots, runs
+from dashboard import exports
 from dashboard import units as U
-from dashboard.oscillator_view import SweepSettings
 from dashboard.common import ExportBar, Live, Text
+from dashboard.plots.design_map import PLACEMENT, band, heat_map
+from dashboard.runs.jobs import Job
+from dashboard.runs.runner import Runner
 from dashboard.state import QUANTITIES, SWEEPABLE
+from dashboard.sweep_settings import SweepSettings
 from dashboard.text import plain
-from engine.parallel.clusters import THIS_MACHINE
 from engine.errors import InputError
+from engine.parallel.clusters import THIS_MACHINE
 
-PLACEMENT = "oscillator.distance_from_bit"
 DEFAULT_VARY = "hole.friction_open=0.25:0.40; oscillator.linear_mass=100:200; drilling.rop_ref=3m/h:12m/h"
-
-
-# ------------------------------------------------------------------------------------------- plots
-def _dim(key, system):
-    text, dim, _ = QUANTITIES[key]
-    return hv.Dimension(key.replace(".", "_"), label=text, unit=U.label(dim, system) or None), U.factor(dim, system)
-
-
-def heat_map(dmap, system="si", backend="bokeh", framewise=True):
-    """DETF on the grid (colour), with the ¼λ peak and ½λ dip lines of each row joined into curves (λ = c/f of
-    that row), the best cell (star) and the best robust region (box)."""
-    fu = U.label("force", system)
-    if dmap is None:
-        return plots.placeholder("Press Run map", backend, "x", "y", "DETF design map")
-    xd, fx = _dim(dmap.x_key, system)
-    yd, fy = _dim(dmap.y_key, system)
-    zd = hv.Dimension("detf", label="DETF", unit=fu)
-    x, y, z = dmap.x * fx, dmap.y * fy, dmap.detf * U.factor("force", system)
-    parts = [hv.QuadMesh((x, y, z), [xd, yd], zd).opts(**plots._opts(
-        backend, dict(cmap="viridis", colorbar=True), bokeh=dict(tools=["hover"]), mpl=dict()))]
-    if dmap.lines:
-        on_x = dmap.x_key == PLACEMENT
-        fl = U.factor("length", system)
-        for name, color, dash in (("peaks_m", plots.PEAK, "dashed"), ("dips_m", plots.DIP, "dotted")):
-            for n in range(max(len(r[name]) for r in dmap.lines)):
-                along = dmap.x if on_x else dmap.y  # the lines only where the grid is (not stretching its axes)
-                lo, hi = along.min() - _half_step(along), along.max() + _half_step(along)
-                pts = [(r[name][n] * fl, r["value"] * (fy if on_x else fx)) for r in dmap.lines
-                       if len(r[name]) > n and lo <= r[name][n] <= hi]
-                pts = pts if on_x else [(b, a) for a, b in pts]
-                label = ("¼λ peaks (odd quarter waves)" if name == "peaks_m" else "½λ dips") if n == 0 else None
-                curve = hv.Curve(pts, xd, yd, **({"label": label} if label else {}))
-                parts.append(curve.opts(**plots._line(backend, "black" if name == "peaks_m" else color, dash, 2)))
-    b, r = dmap.best, dmap.robust
-    parts.append(hv.Scatter([(b["x"] * fx, b["y"] * fy)], xd, yd, label="best cell").opts(**plots._opts(
-        backend, dict(color="#e7298a", marker="*"), bokeh=dict(size=22), mpl=dict(s=300))))
-    sx, sy = _half_step(dmap.x) * fx, _half_step(dmap.y) * fy
-    box = (r["x_range"][0] * fx - sx, r["y_range"][0] * fy - sy, r["x_range"][1] * fx + sx, r["y_range"][1] * fy + sy)
-    parts.append(hv.Bounds(box).opts(**plots._line(backend, "#ff7f00", "solid", 3)))
-    parts.append(hv.Scatter([(r["x"] * fx, r["y"] * fy)], xd, yd, label="robust region (centre)").opts(
-        **plots._opts(backend, dict(color="#ff7f00", marker="s"), bokeh=dict(size=12), mpl=dict(s=80))))
-    title = (f"DETF design map — best {b['detf_N'] * U.factor('force', system):.1f} {fu}; robust region ≥ "
-             f"{r['region_min_N'] * U.factor('force', system):.1f} {fu}")
-    # matplotlib: the legend below the axes, or it collides with the colour bar on the right; and a square
-    # axes, because with a numeric aspect HoloViews draws the colour bar inside the axes.
-    opts = plots._frame_opts(backend, title, framewise, x=xd, y=yd, height=420,
-                             legend_position="right" if backend == "bokeh" else "bottom")
-    if backend == "matplotlib":
-        opts.update(aspect="square", fig_inches=(8, 6))
-    return hv.Overlay(parts).opts(**opts)
-
-
-def _half_step(v):
-    return float(np.min(np.diff(v))) / 2 if len(v) > 1 else 0.5
-
-
-def band(unc, system="si", backend="bokeh", framewise=True):
-    """P10–P90 band of DETF around the placement curve of the case itself, the P50 line, and the robust
-    placement (best P10, ≥ 75 m, plateau rule)."""
-    fu, lu = U.label("force", system), U.label("length", system)
-    y_dim = hv.Dimension("detf", label="DETF", unit=fu)
-    if unc is None:
-        return plots.placeholder("Press Run uncertainty", backend, "distance", y_dim, "DETF uncertainty band")
-    x_dim, fx = _dim(unc.param, system)
-    ff = U.factor("force", system)
-    x = unc.values * fx
-    parts = []
-    if unc.param == PLACEMENT:
-        from engine.study import MIN_DISTANCE_FROM_BIT
-
-        parts.append(plots._span(0, MIN_DISTANCE_FROM_BIT * fx, backend, color=plots.DIP, alpha=0.08))
-    parts.append(hv.Area((x, unc.p10 * ff, unc.p90 * ff), x_dim, [y_dim, "p90"],
-                         label=f"P10–P90 over {len(unc.inputs)} samples").opts(**plots._opts(
-                             backend, dict(color=plots.ACCENT, alpha=0.25), bokeh=dict(line_alpha=0),
-                             mpl=dict(edgecolor="none"))))
-    parts.append(hv.Curve((x, unc.p50 * ff), x_dim, y_dim, label="P50").opts(
-        **plots._line(backend, plots.ACCENT, "dashed", 2)))
-    if unc.nominal is not None:
-        parts.append(hv.Curve((x, unc.nominal * ff), x_dim, y_dim, label="this case").opts(
-            **plots._line(backend, plots.TOOL, "solid", 2.5)))
-        parts.append(hv.Scatter((x, unc.nominal * ff), x_dim, y_dim, label="this case").opts(
-            **plots._opts(backend, dict(color=plots.TOOL), bokeh=dict(size=6), mpl=dict(s=20))))
-    title = "DETF uncertainty band"
-    rec = unc.recommendation
-    if rec:
-        rx = rec["distance_m"] * fx
-        parts.append(plots._vline(rx, backend, plots.ACCENT, "solid", 3, 0.5))
-        parts.append(hv.Scatter([(rx, rec["p10_N"] * ff)], x_dim, y_dim, label="robust placement (best P10)").opts(
-            **plots._opts(backend, dict(color=plots.ACCENT, marker="*"), bokeh=dict(size=22), mpl=dict(s=300))))
-        title += f" — robust placement {rx:.0f} {lu} (P10 {rec['p10_N'] * ff:.1f} {fu})"
-    return hv.Overlay(parts).opts(**plots._frame_opts(backend, title, framewise, x=x_dim, y=y_dim,
-                                                      legend_position="right"))
 
 
 def map_frame(dmap, system) -> pd.DataFrame:
@@ -136,6 +41,7 @@ def map_frame(dmap, system) -> pd.DataFrame:
 
 
 def band_frame(unc, system) -> pd.DataFrame:
+    """The band's data in display units, one row per placement: P10, P50, P90 and the case's own DETF."""
     b = unc.bands()
     _, dim, _ = QUANTITIES[unc.param]
     ff = U.factor("force", system)
@@ -191,7 +97,7 @@ class _Results(param.Parameterized):
         self._session.notify(kind, text)
 
 
-class _Export(ExportBar):
+class MapExportBar(ExportBar):
     """Export bar of a plot of this tab: the same formats, from this tab's results."""
 
     def __init__(self, plot, session, figure, frame, **params):
@@ -203,7 +109,7 @@ class _Export(ExportBar):
             if self.fmt == "csv":
                 data = exports.csv_bytes(self._frame())
             elif self.fmt in ("png", "svg"):
-                exports._load_matplotlib()  # before the figure is built: its matplotlib options must exist
+                exports.load_matplotlib()  # before the figure is built: its matplotlib options must exist
                 data = exports.render(self._figure("matplotlib"), self.fmt)
             else:
                 data = exports.render(self._figure("bokeh"), self.fmt)
@@ -230,13 +136,13 @@ class MapView(pn.viewable.Viewer):
         self.clusters = {THIS_MACHINE: "threads"}
         self.session = session
         self.results = _Results(session)
-        self.runner = runs.Runner(self.results)
+        self.runner = Runner(self.results)
         self.x_settings = SweepSettings(session, [PLACEMENT], prefix="map-x")
         self.y_settings = SweepSettings(session, [k for k in SWEEPABLE if k != PLACEMENT], prefix="map-y")
         self.x_settings.count = 8
         self.y_settings.count = 4
         self.where = Text(self._where(), sizing_mode="stretch_width", margin=(0, 10),
-                                      css_classes=["detf-map-where"])
+                          css_classes=["detf-map-where"])
         self.heat = Live(lambda d: heat_map(d["map"], d["system"]), self._heat(), 420)
         self.band_plot = Live(lambda d: band(d["unc"], d["system"]), self._band(), 340)
         self.heat.pane.css_classes = ["detf-heat-map"]  # stable hooks for the browser test
@@ -290,12 +196,12 @@ class MapView(pn.viewable.Viewer):
             # Before the run takes a compute slot: a slow or silent scheduler (≤ 5 s) holds no slot meanwhile.
             where["executor"] = executor = shared(spec)  # InputError -> the runner's message, results kept
             text = self._where(executor)
-            self.runner._post(lambda: setattr(self.where, "object", text))
+            self.runner.post(lambda: setattr(self.where, "object", text))
 
         def job(progress, cancel):
             return compute(where["executor"], lambda d, t, m: progress(d, t), cancel)
 
-        return self.runner.start([runs.Job(label, result_name, job, n_runs, before=connect)], blocking=blocking)
+        return self.runner.start([Job(label, result_name, job, n_runs, before=connect)], blocking=blocking)
 
     def run_map(self, blocking: bool = False) -> bool:
         from engine.study.designmap import design_map
@@ -365,16 +271,21 @@ class MapView(pn.viewable.Viewer):
 
     def __panel__(self):
         s = self.session
-        heat_export = _Export("map", s, lambda be: heat_map(self._need(self.results.design_map, "map"), s.units, be),
-                              lambda: map_frame(self._need(self.results.design_map, "map"), s.units))
-        band_export = _Export("band", s, lambda be: band(self._need(self.results.uncertainty, "uncertainty run"),
-                                                         s.units, be),
-                              lambda: band_frame(self._need(self.results.uncertainty, "uncertainty run"), s.units))
+        heat_export = MapExportBar("map", s,
+                                   lambda be: heat_map(self._need(self.results.design_map, "map"), s.units, be),
+                                   lambda: map_frame(self._need(self.results.design_map, "map"), s.units))
+        band_export = MapExportBar("band", s,
+                                   lambda be: band(self._need(self.results.uncertainty, "uncertainty run"),
+                                                   s.units, be),
+                                   lambda: band_frame(self._need(self.results.uncertainty, "uncertainty run"), s.units))
         x, y = self.x_settings, self.y_settings
-        num = lambda p, w=110: pn.widgets.FloatInput.from_param(p, width=w, css_classes=[f"detf-{p.owner._prefix}-{p.name}"])  # noqa: E731,E501
+
+        def num(p, w=110):
+            return pn.widgets.FloatInput.from_param(p, width=w, css_classes=[f"detf-{p.owner.prefix}-{p.name}"])
 
         def count(p):
-            return pn.widgets.IntInput.from_param(p, width=80, label="Points", css_classes=[f"detf-{p.owner._prefix}-count"])
+            return pn.widgets.IntInput.from_param(p, width=80, label="Points",
+                                                  css_classes=[f"detf-{p.owner.prefix}-count"])
         settings = pn.Column(
             pn.pane.Markdown("#### Where runs go", margin=(0, 10)),
             pn.widgets.Select.from_param(self.param.scheduler, label="Runs go to (clusters the server offers)",

@@ -1,0 +1,94 @@
+"""The torque & drag plots: the buckling profile along MD and the broomstick chart with measured hookloads
+and the fitted curve (HoloViews, both backends; display units from the unit system given).
+"""
+from __future__ import annotations
+
+import holoviews as hv
+import numpy as np
+
+from dashboard import units as U
+from dashboard.plots.style import (ACCENT, BASE, DIP, GREY, PALETTE, TOOL, decimate, frame_options, line_options,
+                                   options, placeholder, vline, vspan)
+
+SIN_COLOR, HEL_COLOR = "#e6ab02", "#d73027"
+MODE_DASH = {"pickup": "solid", "rotating": "dotted", "slackoff": "dashed"}
+MODE_MARKER = {"pickup": "triangle", "slackoff": "inverted_triangle", "rotating": "circle"}
+MPL_MARKER = {"pickup": "^", "slackoff": "v", "rotating": "o"}
+MAX_POINTS = 1200  # per curve on screen
+
+
+def buckling_profile(td, system="si", backend="bokeh", tool_md=None, casing_shoe=None):
+    """Tension along MD with the sinusoidal and helical critical loads drawn on the compression side
+    (as −F_s, −F_h), buckled intervals shaded, the oscillator (dash-dot) and the bit (solid) marked."""
+    lu, fu = U.label("length", system), U.label("force", system)
+    md = hv.Dimension("md", label="MD", unit=lu)
+    force = hv.Dimension("force", label="Axial force (+ tension)", unit=fu)
+    if td is None or td.helical_load is None:
+        return placeholder("No static profile", backend, md, force)
+    fl, ff = U.factor("length", system), U.factor("force", system)
+    x = td.md * fl
+
+    def curve(values, label, color, dash="solid"):
+        # Min-max decimation keeps each curve's extremes; ~1 m grid points are more than a page shows.
+        xs, ys = decimate(x, values * ff, MAX_POINTS)
+        return hv.Curve((xs, ys), md, force, label=label).opts(**line_options(backend, color, dash))
+
+    parts = []
+    for top, bottom, state in td.intervals:
+        parts.append(vspan(top * fl, bottom * fl, backend, SIN_COLOR if state == "sinusoidal" else HEL_COLOR, 0.18))
+    parts += [
+        curve(td.tension, "tension", ACCENT),
+        curve(-td.sinusoidal_load, "sinusoidal buckling load (compression)", SIN_COLOR, "dashed"),
+        curve(-td.helical_load, "helical buckling load (compression)", HEL_COLOR, "dashed"),
+        hv.HLine(0).opts(**line_options(backend, GREY, "dotted", 1)),
+        vline(td.md[-1] * fl, backend, "black", "solid", 2),
+    ]
+    if tool_md is not None:
+        parts.append(vline(tool_md * fl, backend, TOOL, "dashdot", 2))
+    if casing_shoe is not None:
+        parts.append(vline(casing_shoe * fl, backend, GREY, "dashed"))
+    lengths = td.buckled_lengths
+    # The critical loads are far larger in the lateral than any tension: keep the axis on the string's force.
+    finite = td.tension[np.isfinite(td.tension)]
+    lo, hi = (float(finite.min()), float(finite.max())) if len(finite) else (-1.0, 1.0)
+    pad = 0.15 * (hi - lo or 1.0)
+    title = (f"{td.mode} at WOB {td.wob * ff:.1f} {fu}: helical {lengths['helical'] * fl:.0f} {lu}, "
+             f"sinusoidal {lengths['sinusoidal'] * fl:.0f} {lu}"
+             + (f"; LOCK-UP at {td.lockup_md * fl:.0f} {lu}" if td.locked else ""))
+    return hv.Overlay(parts).opts(**frame_options(backend, title, legend_position="bottom_left", x=md, y=force,
+                                                  ylim=((lo - pad) * ff, (hi + pad) * ff)))
+
+
+def broomstick_plot(table, measured=None, fitted=None, system="si", backend="bokeh"):
+    """Hookload against bit depth: one colour per open-hole friction factor, line style per mode (pickup
+    solid, rotating dotted, slack-off dashed); measured points as markers; the fitted curve in black."""
+    lu, fu = U.label("length", system), U.label("force", system)
+    depth = hv.Dimension("bit_depth", label="Bit depth (MD)", unit=lu)
+    hook = hv.Dimension("hookload", label="Hookload", unit=fu)
+    if table is None and measured is None:
+        return placeholder("Draw the broomstick (or upload measured hookloads)", backend, depth, hook)
+    fl, ff = U.factor("length", system), U.factor("force", system)
+    parts = []
+    if table is not None:
+        for k, (mu, rows) in enumerate(table.groupby("friction_open", sort=True)):
+            for mode in ("pickup", "rotating", "slackoff"):
+                label = f"μ {mu:g}" if mode == "pickup" else None
+                parts.append(hv.Curve((rows["bit_depth"] * fl, rows[mode] * ff), depth, hook,
+                                      **({"label": label} if label else {})).opts(
+                    **line_options(backend, PALETTE[k % len(PALETTE)], MODE_DASH[mode], 1.6)))
+    if fitted is not None:
+        for mode in ("pickup", "rotating", "slackoff"):
+            parts.append(hv.Curve((fitted["bit_depth"] * fl, fitted[mode] * ff), depth, hook,
+                                  **({"label": "fit"} if mode == "pickup" else {})).opts(
+                **line_options(backend, "black", MODE_DASH[mode], 2.4)))
+    if measured is not None:
+        for mode in ("pickup", "slackoff", "rotating"):
+            sel = np.array([m == mode for m in measured.mode])
+            if sel.any():
+                parts.append(hv.Scatter((measured.bit_depth[sel] * fl, measured.hookload[sel] * ff), depth, hook,
+                                        label=f"measured {mode}").opts(**options(
+                    backend, dict(color=DIP if mode == "pickup" else BASE if mode == "slackoff" else GREY),
+                    bokeh=dict(size=8, marker=MODE_MARKER[mode]), mpl=dict(s=30, marker=MPL_MARKER[mode]))))
+    return hv.Overlay(parts).opts(**frame_options(
+        backend, "Broomstick: pickup (solid), rotating off bottom (dotted), slack-off (dashed)", x=depth, y=hook,
+        legend_position="top_left"))

@@ -1,0 +1,124 @@
+"""The oscillator's inputs: placement, force, frequency, shock tool, force model, a catalogue tool that fits the
+hole, and the tool's geometry. (The placement-sweep range shown beside them is a `SweepSettings`.)"""
+from __future__ import annotations
+
+import functools
+
+import panel as pn
+
+from dashboard import units as U
+from dashboard.common import Text
+from dashboard.forms import QuantityForm, quantity
+from engine.study import MIN_DISTANCE_FROM_BIT
+
+
+@functools.lru_cache(maxsize=16)
+def _tools_fitting(hole_diameter: float) -> tuple:
+    """(name, key) of the catalogue tools that fit a hole of `hole_diameter` (m). Cached: reading the catalogue
+    converts every record's units with pint (≈ 40 ms), and every edit of the case asks again."""
+    from engine.well.hydraulics import load_catalogue, tools_for_hole
+
+    tools = load_catalogue()
+    return tuple((tools[k]["name"], k) for k in tools_for_hole(hole_diameter, tools))
+
+
+class OscillatorView(QuantityForm):
+    """The hydraulic oscillator (pulser + shock tool) and where it sits."""
+
+    distance = quantity("oscillator.distance_from_bit")
+    force = quantity("oscillator.force_amplitude")
+    frequency = quantity("oscillator.frequency")
+    stiffness = quantity("oscillator.shock_tool_stiffness")
+    force_model = quantity("oscillator.force_model")
+    length = quantity("oscillator.length")
+    od = quantity("oscillator.od")
+    id = quantity("oscillator.id")
+    linear_mass = quantity("oscillator.linear_mass")
+    modulus = quantity("oscillator.youngs_modulus")
+
+    FIELDS = {"distance": "oscillator.distance_from_bit", "force": "oscillator.force_amplitude",
+              "frequency": "oscillator.frequency", "stiffness": "oscillator.shock_tool_stiffness",
+              "force_model": "oscillator.force_model", "length": "oscillator.length", "od": "oscillator.od",
+              "id": "oscillator.id", "linear_mass": "oscillator.linear_mass", "modulus": "oscillator.youngs_modulus"}
+
+    def __init__(self, session, **params):
+        super().__init__(session, **params)
+        self._info = Text(self._wave_text(), margin=(0, 10))
+        session.param.watch(lambda *e: setattr(self._info, "object", self._wave_text()), ["case", "units"])
+        # A catalogue tool by size (those that fit the hole), and the tool as it runs (from the flow rate).
+        self.tool_pick = pn.widgets.Select(name="Catalogue tool (fits the hole)", options=self._tool_options(),
+                                           value=session.case.oscillator and session.case.document["oscillator"]
+                                           .get("catalogue", ""), css_classes=["detf-tool-pick"])
+        self.tool_pick.param.watch(lambda e: self.pick_tool(e.new), "value")
+        self._tool = Text(self._tool_text(), margin=(0, 10), styles={"font-size": "0.9em"})
+        session.param.watch(self._on_case_tool, ["case", "units"])
+
+    def _tool_options(self) -> dict:
+        return {"none (the values below)": "", **dict(_tools_fitting(self.session.case.hole.bit_diameter))}
+
+    def pick_tool(self, key: str) -> bool:
+        """Use catalogue tool `key` ('' for none): its geometry, spring and hydraulics replace the tool's values,
+        so frequency and force follow the flow rate; with none, the values shown below stay as they are."""
+        current = self.session.case.document["oscillator"].get("catalogue", "")
+        if (key or "") == current:
+            return True
+        keys = ("length", "shock_tool_length", "od", "id", "linear_mass", "frequency", "force_amplitude",
+                "shock_tool_stiffness")
+        if not key:  # keep the tool as it runs now, as explicit values
+            osc = self.session.case.oscillator
+            return self.session.update({"oscillator.catalogue": None,
+                                        **{f"oscillator.{k}": getattr(osc, k) for k in keys}})
+        return self.session.update({"oscillator.catalogue": key, **{f"oscillator.{k}": None for k in keys}})
+
+    def _on_case_tool(self, *events):
+        options = self._tool_options()
+        if options != self.tool_pick.options:  # only a new hole size changes what fits
+            self.tool_pick.options = options
+        value = self.session.case.document["oscillator"].get("catalogue", "")
+        if value != self.tool_pick.value:
+            self.tool_pick.value = value
+        self._tool.object = self._tool_text()
+
+    def _tool_text(self) -> str:
+        from dashboard.text import plain
+
+        t, system = self.session.case.tool, self.session.units
+        if t is None:
+            return ""
+        fu = U.label("force", system)
+        parts = [f"Runs at **{t.frequency:.1f} Hz**, **{U.to_display(t.force_amplitude, 'force', system):.1f} {fu}**"]
+        if t.pressure_drop is not None:
+            parts.append(f"pulse {t.pressure_drop / 1e6:.2f} MPa, pump-open force "
+                         f"{U.to_display(t.pump_open_force, 'force', system):.1f} {fu}")
+        src = "; ".join(f"{k}: {plain(v)}" for k, v in t.sources.items()
+                        if k in ("frequency", "force_amplitude", "pressure_drop"))
+        notes = [plain(n) for n in (*t.warnings, *t.assumptions)]
+        return ", ".join(parts) + f". *{src}*" + "".join(f"\n\n⚠ {n}" for n in notes)
+
+    def _wave_text(self) -> str:
+        from engine.study import quarter_wave_lines
+
+        case, system = self.session.case, self.session.units
+        try:
+            lines = quarter_wave_lines(case, 500.0)
+        except Exception:  # a string shorter than 500 m: no overlay text
+            return ""
+        lam = U.to_display(lines["wavelength_m"], "length", system)
+        c = U.to_display(lines["wave_speed_m_s"], "length", system)
+        u = U.label("length", system)
+        mind = U.to_display(MIN_DISTANCE_FROM_BIT, "length", system)
+        return (f"Wave speed near the bit ≈ {c:,.0f} {u}/s, so λ = c/f ≈ **{lam:,.0f} {u}**: DETF peaks are "
+                f"expected near odd ¼λ ({lam / 4:,.0f}, {3 * lam / 4:,.0f} {u}) and dips near ½λ multiples. "
+                f"Keep the tool ≥ {mind:,.0f} {u} from the bit (MWD).")
+
+    def __panel__(self):
+        w = self.widget
+        return pn.Column(
+            pn.pane.Markdown("#### Oscillator", margin=(0, 10)),
+            self.tool_pick, self._tool,
+            w("distance"), w("force"), w("frequency"), w("stiffness"), w("force_model"),
+            self._info,
+            pn.Card(w("length"), w("od"), w("id"), w("linear_mass"), w("modulus"),
+                    title="Tool geometry", collapsed=True, sizing_mode="stretch_width"),
+            sizing_mode="stretch_width",
+        )
