@@ -17,9 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from engine.transient import dynamics, runner
 from engine.case import load_case
 from engine.jit import jit
+from engine.transient import dynamics, runner
+from engine.transient.steppers import BatchGroup, Job
 
 from _machine import describe
 
@@ -56,10 +57,8 @@ def main():
     case = load_case(CASE)
     if a.element_length:
         case = case.with_value("numerics.element_length", a.element_length)
-    m, sps = runner._plan(case, True)
-    args = (m.k, m.dt_over_m, m.stick, m.stick_static, m.damp, m.load, m.mass, m.osc_node, m.osc_pair_node,
-            m.osc_amp, m.osc_omega, m.bit_fric, m.bit_fric_static, m.bit_damp_c, m.wob_th, m.inv_c_rop, m.fixed_bit,
-            m.contact_a, m.contact_b, m.contact_c, m.fric_coef, m.update_contact, m.dt)
+    m, sps = runner.planned_model(case, True)
+    args = m.kernel_args()
     diag = (a.diagnostics, np.zeros(m.n_nodes), np.zeros(m.n_nodes))  # friction accumulators (off by default)
     n_samples = int(a.seconds / (m.dt * sps))
     out = [np.empty(n_samples) for _ in range(3)]
@@ -76,11 +75,11 @@ def main():
           f"{a.seconds:g} s simulated per repetition, best of {a.repeat}")
     print(f"single-run kernel: {single / node_steps * 1e9:.3f} ns per node-step, one core")
 
-    models = [runner._plan(case.with_value("oscillator.distance_from_bit", d), True)[0]
-              for d in np.arange(75.0, 451.0, 25.0)] + [runner._plan(case, False)[0]]
+    models = [runner.planned_model(case.with_value("oscillator.distance_from_bit", d), True)[0]
+              for d in np.arange(75.0, 451.0, 25.0)] + [runner.planned_model(case, False)[0]]
     models = [replace(x, dt=m.dt) for x in models]
-    jobs = [runner._Job(i, None, x, True, None, n_samples + 1, True) for i, x in enumerate(models)]
-    g = runner._Group(jobs, m.dt, sps)
+    jobs = [Job(i, None, x, True, None, n_samples + 1, True) for i, x in enumerate(models)]
+    g = BatchGroup(jobs, m.dt, sps)
     g.advance(0, 1)
     batched = np.inf
     for _ in range(a.repeat):

@@ -9,7 +9,8 @@
 2. CLI placement sweep 75–450/25 (26 kN, 18 Hz), default numerics vs element 2 m / 60 s fixed (the old
    default), both with the new runner. Target ratio ≤ 0.1.
 3. Fixed numerics (element 2 m, 60 s, 16 placements + baseline): the new runner vs a kept copy of the old
-   path (benchmarks/_today.py: one run per thread in the single-run kernel, 2 threads). Target ratio ≤ 0.25.
+   path (benchmarks/reference_sweep.py: one run per thread in the single-run kernel, 2 threads). Target
+   ratio ≤ 0.25.
 A warm-up run first, so compilation (or the cache load) is not in the figures. On a loaded machine the
 figures are noisy: each is the best of --repeat.
 """
@@ -24,7 +25,7 @@ from engine import study
 from engine.case import load_case
 
 from _machine import describe
-from _today import sweep_today
+from reference_sweep import reference_sweep
 
 CASE = Path(__file__).resolve().parent.parent / "data" / "cases" / "study.json"
 PLACEMENTS = list(np.arange(75.0, 451.0, 25.0))
@@ -56,7 +57,7 @@ def main():
     case = load_case(CASE)
     tiny = case.with_values({"numerics.duration": 0.2, "numerics.transient": 0.1})
     study.detf(tiny)  # warm-up: the batched kernel,
-    sweep_today(tiny, "oscillator.distance_from_bit", [200.0])  # ... and the single-run kernel of the old path
+    reference_sweep(tiny, "oscillator.distance_from_bit", [200.0])  # ... and the old path's single-run kernel
     print(f"machine: {describe()}; {workers} worker(s)")
 
     def dashboard_run():
@@ -86,7 +87,7 @@ def main():
           f"(target <= 0.1); {new.simulated_time:.0f} vs {old.simulated_time:.0f} s simulated; largest DETF "
           f"difference {diff:.2f} kN")
 
-    f_today = lambda: sweep_today(old_numerics, "oscillator.distance_from_bit", PLACEMENTS)  # noqa: E731
+    f_today = lambda: reference_sweep(old_numerics, "oscillator.distance_from_bit", PLACEMENTS)  # noqa: E731
     t_today, today = best(f_today, 1)
     same = np.max(np.abs(old.table["detf_N"].to_numpy() - np.array(today)))
     print(f"3. fixed numerics (2 m, 60 s, 16 + 1 runs): new runner {t_old:.2f} s wall / {CPU[f_old]:.2f} s CPU vs "

@@ -1,4 +1,5 @@
-"""Which dask clusters runs may go to, who chooses them, and one connection to each for the whole process.
+"""Which dask clusters runs may go to, who chooses them, how they are reached, and the executor a choice
+names: one per call for the command line, one per cluster for the whole process (the dashboard).
 
 A dask client trusts its cluster: results come back as pickles, and unpickling runs code. So whoever picks
 the scheduler address can run commands on the machine that connects. The rule that follows:
@@ -15,6 +16,10 @@ the scheduler address can run commands on the machine that connects. The rule th
     configured(environ, argv)    -> {name shown to the user: canonical spec}, "this machine" first
     shared(spec)                 -> the process's one executor for `spec` (None for threads), made on first
                                     use: one LocalCluster at most, one Client per address; closed at exit
+    executor_from(spec)          -> the CLI's executor, for the caller to close: None / "" / "threads" -> None
+                                    (the caller's local default), "local" -> a LocalCluster of this machine's
+                                    cores, "tcp://host:8786" -> that scheduler; spec None reads $DETF_SCHEDULER
+    describe(executor)           -> where runs go, for the user
     connect(address, timeout)    -> a distributed.Client, or InputError within `timeout` seconds
 
 Connecting is bounded for real: the scheduler must answer an `identity` request within `timeout` before a
@@ -33,6 +38,7 @@ import re
 import threading
 
 from engine.errors import InputError
+from engine.parallel.executors import DaskExecutor, local_cluster
 
 log = logging.getLogger(__name__)
 
@@ -234,8 +240,6 @@ def shared(spec: str, timeout: float = CONNECT_TIMEOUT):
     """The process's executor for `spec` (None: this process's threads). 'local' starts one LocalCluster
     for the whole process at first use; an address gets one Client, made again if its connection was lost.
     InputError (within about `timeout` s) if the scheduler cannot be reached."""
-    from engine.parallel.executors import DaskExecutor, local_cluster
-
     spec = canonical(spec)
     if spec == "threads":
         return None
@@ -273,3 +277,23 @@ def close_shared() -> None:
 
 
 atexit.register(close_shared)
+
+
+# --------------------------------------------------------------------------- what the command line uses
+def executor_from(spec: str | None = None, timeout: float = CONNECT_TIMEOUT):
+    """The executor `spec` names, for the caller to close (see the module docstring); None means the
+    caller's local default. A bad address is InputError naming it, before any connection is tried."""
+    if spec is None:
+        spec = os.environ.get(ENV_VAR, "")
+    spec = canonical(spec)
+    if spec == "threads":
+        return None
+    if spec == "local":
+        cluster, client = local_cluster()
+        return DaskExecutor(client, cluster=cluster)
+    return DaskExecutor(connect(spec, timeout), own=True)
+
+
+def describe(executor) -> str:
+    """Where runs go, for the user."""
+    return "this machine (threads)" if executor is None else executor.describe()

@@ -5,20 +5,24 @@ An executor applies a module-level batch function to batches of runs:
     executor.map_batches(fn, batches, on_done=None, cancel=None) -> list   (results in the order of batches)
 
 `on_done(index, result)` is called as each batch finishes (in finishing order, from the caller's thread);
-setting the `threading.Event` `cancel` cancels what has not run yet and raises `study.Cancelled`.
+setting the `threading.Event` `cancel` cancels what has not run yet and raises `Cancelled`
+(engine.transient.run).
 
-    LocalExecutor(workers)      threads of this process (the Numba kernels release the GIL)
+    LocalThreads(workers)       threads of this process (the Numba kernels release the GIL): the engine's
+                                default when a study is given no executor
+    LocalExecutor(workers)      the same threads as a closable executor with a description (CLI, dashboard)
     DaskExecutor(client)        one dask task per batch; a worker that dies has its tasks re-run elsewhere
-    executor_from(spec)         None / "" / "threads" -> None (the caller's local default), "local" -> a
-                                LocalCluster of this machine's cores, "tcp://host:8786" -> that scheduler
-                                (checked by `clusters.parse_address`); spec None reads $DETF_SCHEDULER
+    local_cluster(workers)      a LocalCluster of worker processes on this machine, and its Client
 
-Who may choose the scheduler, and the process-wide connections the dashboard shares, are in
-`engine.parallel.clusters`.
+Which scheduler runs go to, who may choose it, how it is reached (bounded connecting) and the executor a
+spec names (`executor_from`, the process-wide `shared` ones) are in `engine.parallel.clusters`, above this.
 
 A task should take seconds, not milliseconds: dask's per-task overhead is ~1 ms on the scheduler and more
 seen from the caller, so `study.detf_runs` packs several runs into each batch. The batch function is
 `engine.transient.runner.run_batch` (the batched kernel); `RunRequest` is the runner's.
+
+`distributed` is imported only where a dask executor is made or used (it takes about a second to load), so
+that a study on this machine's threads, the default, does not pay for it.
 """
 from __future__ import annotations
 
@@ -26,30 +30,58 @@ import os
 import threading
 import time
 import uuid
-
-from distributed import WorkerPlugin  # a declared dependency; loaded only where executors are used
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 
 from engine.errors import InputError
-
-from engine.parallel.clusters import CONNECT_TIMEOUT, ENV_VAR, canonical, connect  # noqa: F401  (ENV_VAR re-exported)
+from engine.transient.run import Cancelled
+from engine.transient.runner import RunRequest
 
 POLL = 0.1  # s between checks of the cancel event while waiting for results
 CANCEL_POLL = 0.25  # s between a worker's looks at its study's cancel event (Cancel stops a batch within ~1 s)
 
 
-from engine.transient.runner import RunRequest, run_batch  # noqa: E402  (re-exported: what a batch is made of)
-from engine.study import LocalThreads  # noqa: E402
+class LocalThreads:
+    """Batches in threads of this process (the kernels release the GIL): what a study uses when it is given
+    no executor.
 
+    map_batches(fn, batches, on_done=None, cancel=None) -> list applies `fn` to each batch, returns the results
+    in batch order, calls on_done(index, result) as each batch finishes, and raises Cancelled when the
+    threading.Event `cancel` is set (a batch already running stops at its next check only if `fn` watches the
+    event too). `in_process = True`: `fn` may carry callbacks and events (nothing is pickled).
+    """
 
-def _cancelled():
-    from engine.study import Cancelled
+    in_process = True
 
-    return Cancelled()
+    def __init__(self, workers: int | None = None):
+        self.workers = max(1, int(workers or os.cpu_count() or 1))
+
+    def map_batches(self, fn, batches, on_done=None, cancel=None) -> list:
+        batches = list(batches)
+        results = [None] * len(batches)
+        pool = ThreadPoolExecutor(max_workers=min(self.workers, max(1, len(batches))))
+        try:
+            index = {pool.submit(fn, b): i for i, b in enumerate(batches)}
+            pending = set(index)
+            while pending:
+                if cancel is not None and cancel.is_set():
+                    raise Cancelled()
+                done, pending = wait(pending, timeout=0.1, return_when=FIRST_COMPLETED)
+                for f in done:
+                    i = index[f]
+                    results[i] = f.result()
+                    if on_done is not None:
+                        on_done(i, results[i])
+                    if cancel is not None and cancel.is_set():
+                        raise Cancelled()  # even if the rest came in together: a cancel is a cancel
+        finally:
+            # A batch already running finishes in its thread (a thread cannot be stopped); the rest is dropped.
+            pool.shutdown(wait=False, cancel_futures=True)
+        return results
 
 
 class LocalExecutor(LocalThreads):
-    """Batches in threads of this process (default: one per core): `study.LocalThreads`, the engine's own
-    default, with a description and the executor protocol's close / context manager."""
+    """Batches in threads of this process (default: one per core): `LocalThreads`, the engine's own default,
+    with a description and the executor protocol's close / context manager."""
 
     def describe(self) -> str:
         return f"this machine ({self.workers} thread{'s' if self.workers > 1 else ''})"
@@ -64,45 +96,19 @@ class LocalExecutor(LocalThreads):
         self.close()
 
 
-class WarmUp(WorkerPlugin):
-    """Worker plugin: one tiny run when a worker starts, so the kernels are compiled (or loaded from Numba's
-    cache) once per worker process, before its first real task, and not inside a timed batch."""
-
-    name = "detf-warmup"
-
-    def __init__(self, document: dict):
-        self.document = document
-
-    def setup(self, worker=None):
-        run_batch([RunRequest(tiny_document(self.document), True)])
-
-    def teardown(self, worker=None):
-        pass
-
-
-def tiny_document(document: dict) -> dict:
-    """The case made as cheap as possible (coarse elements, 0.2 s simulated): same kernels, same types."""
-    doc = dict(document)
-    doc["numerics"] = dict(document.get("numerics", {}), element_length=50.0, duration=0.2, transient=0.1,
-                           sample_interval=0.005, blocks=10)
-    return doc
-
-
 class DaskExecutor:
     """Batches as dask.distributed tasks, one task per batch.
 
-    `client` is a `distributed.Client` or a scheduler address ("tcp://10.0.0.5:8786"). A worker that dies
-    mid-task has that task re-run on another worker by the scheduler (up to its `allowed-failures`, 3 by
-    default), so the result is complete and identical. An unreachable scheduler raises InputError within
-    `timeout` seconds.
+    `client` is a `distributed.Client` (to reach a scheduler by its address within a bounded time, see
+    `clusters.connect`; `clusters.executor_from` does both). It stays the caller's unless `own`: then `close`
+    closes it. A worker that dies mid-task has that task re-run on another worker by the scheduler (up to its
+    `allowed-failures`, 3 by default), so the result is complete and identical.
     """
 
-    def __init__(self, client, timeout: float = CONNECT_TIMEOUT, cluster=None, own: bool | None = None):
-        # An address is connected here and the client is ours to close; a Client given is the caller's
-        # unless `own` says otherwise.
-        self._own = (not hasattr(client, "submit")) if own is None else own
+    def __init__(self, client, cluster=None, own: bool = False):
+        self._own = own
         self.cluster = cluster
-        self.client = connect(client, timeout) if not hasattr(client, "submit") else client
+        self.client = client
         self.address = self.client.scheduler.address if self.client.scheduler else str(client)
         self._warmed = False
 
@@ -120,6 +126,8 @@ class DaskExecutor:
 
     def warm_up(self, document: dict) -> None:
         """Compile the kernels on every worker (and on each that joins later): a worker plugin."""
+        from engine.parallel.warm_up import WarmUp
+
         if not self._warmed:
             try:
                 self.client.register_plugin(WarmUp(document), name=WarmUp.name)
@@ -152,7 +160,7 @@ class DaskExecutor:
             left = len(futures)
             while left:
                 if cancel is not None and cancel.is_set():
-                    raise _cancelled()
+                    raise Cancelled()
                 ready = ac.next_batch(block=False)
                 if not ready:
                     if self.client.status not in ("running", "connecting"):
@@ -166,7 +174,7 @@ class DaskExecutor:
                     if on_done is not None:
                         on_done(i, results[i])
                     if cancel is not None and cancel.is_set():
-                        raise _cancelled()  # even if the rest came in together: a cancel is a cancel
+                        raise Cancelled()  # even if the rest came in together: a cancel is a cancel
         except BaseException:
             stop.set()  # running batches stop at their next check (within CANCEL_POLL + a chunk)
             self.client.cancel(futures)  # queued tasks are dropped
@@ -226,22 +234,3 @@ def local_cluster(workers: int | None = None, threads: int = 1):
     cluster = LocalCluster(n_workers=max(1, int(workers or os.cpu_count() or 1)), threads_per_worker=threads,
                            processes=True, host="127.0.0.1", dashboard_address=None)
     return cluster, Client(cluster, set_as_default=False)
-
-
-def executor_from(spec: str | None = None, timeout: float = CONNECT_TIMEOUT):
-    """The executor `spec` names, for the caller to close (see the module docstring); None means the
-    caller's local default. A bad address is InputError naming it, before any connection is tried."""
-    if spec is None:
-        spec = os.environ.get(ENV_VAR, "")
-    spec = canonical(spec)
-    if spec == "threads":
-        return None
-    if spec == "local":
-        cluster, client = local_cluster()
-        return DaskExecutor(client, cluster=cluster)
-    return DaskExecutor(spec, timeout=timeout)
-
-
-def describe(executor) -> str:
-    """Where runs go, for the user."""
-    return "this machine (threads)" if executor is None else executor.describe()

@@ -36,7 +36,7 @@ def hookloads(case: Case, depths, friction_open: float | None = None, modes=MODE
     the case's open-hole friction. Lock-up (NaN) can occur in slack-off with the helical-contact option."""
     mu_open = case.hole.friction_open if friction_open is None else float(friction_open)
     traj = trajectory if trajectory is not None else study.trajectory_of(case)
-    bf = study._buoyancy(case)
+    bf = study.buoyancy(case)
     out = {m: np.empty(len(depths)) for m in modes}
     for i, d in enumerate(depths):
         segs = segments_at(case, float(d))

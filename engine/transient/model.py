@@ -1,4 +1,5 @@
-"""Assemble the lumped-mass model of one run: nodes, springs, loads, friction, damping, time step.
+"""The lumped-mass model of one run (`Model`: everything the kernels need, SI) and its assembly: nodes,
+springs, loads, friction, damping, time step, and the mesh's element length.
 
 Nodes run from the surface (0) to the bit (N). Every element's stiffness is 1/∫ds/EA and every node's mass,
 gravity and friction capacity are integrals over its tributary length (half of each adjacent element),
@@ -99,6 +100,14 @@ class Model:
     def n_nodes(self):
         return len(self.md)
 
+    def kernel_args(self) -> tuple:
+        """The model's arguments of the single-run kernel `dynamics.advance`, in its order: everything from k
+        to dt (the 23 between the state arrays u, v and the sample count)."""
+        return (self.k, self.dt_over_m, self.stick, self.stick_static, self.damp, self.load, self.mass,
+                self.osc_node, self.osc_pair_node, self.osc_amp, self.osc_omega, self.bit_fric,
+                self.bit_fric_static, self.bit_damp_c, self.wob_th, self.inv_c_rop, self.fixed_bit,
+                self.contact_a, self.contact_b, self.contact_c, self.fric_coef, self.update_contact, self.dt)
+
 
 def element_length_for(requested: float | None, pipe_segments: tuple[Segment, ...],
                        oscillator: Oscillator | None) -> tuple[float, tuple[str, ...]]:
@@ -161,8 +170,9 @@ def assemble(segments, bit_depth, trajectory, static: TorqueDrag, mu_cased, mu_o
              pump_open_force=0.0) -> Model:
     """Build the `Model` for one run. `static` is the slack-off soft-string solution for the same segments.
 
-    element_length (m) is used as given: choose it with `element_length_for` (as `study.build_model` does),
-    so that a tool run and its baseline share the mesh. `notes` are carried into `Model.notes`.
+    element_length (m) is used as given: choose it with `element_length_for` (as
+    `engine.transient.setup.build_model` does), so that a tool run and its baseline share the mesh. `notes`
+    are carried into `Model.notes`.
 
     damping_per_length: c (N·s/m²), or None to derive it per node from the mud (`couette_drag`). c_rop: ROP per N of WOB above threshold (m/s/N).
     `tool_active=False` keeps the tool's geometry but silences the pulser (not the study's baseline, which

@@ -1,4 +1,4 @@
-"""Driving the compiled kernel from tests: its argument list from a model, a run of it, the initial state,
+"""Driving the compiled kernel from tests: a run of it from a model (`Model.kernel_args`), the initial state,
 and the kernel beside its NumPy twin (used by the dynamics and the hydraulics tests)."""
 import numpy as np
 
@@ -8,15 +8,9 @@ from engine.transient import dynamics
 NO_ACC = np.zeros(0)  # the kernel's diagnostic accumulators, unused
 
 
-def kernel_args(m):
-    return (m.k, m.dt_over_m, m.stick, m.stick_static, m.damp, m.load, m.mass, m.osc_node, m.osc_pair_node,
-            m.osc_amp, m.osc_omega, m.bit_fric, m.bit_fric_static, m.bit_damp_c, m.wob_th, m.inv_c_rop, m.fixed_bit,
-            m.contact_a, m.contact_b, m.contact_c, m.fric_coef, m.update_contact, m.dt)
-
-
 def run_kernel(m, u, v, state, n_samples, steps_per_sample=1):
     out = [np.empty(n_samples) for _ in range(3)]
-    dynamics.advance(u, v, *kernel_args(m), n_samples, steps_per_sample, state, *out, 0, False, NO_ACC, NO_ACC)
+    dynamics.advance(u, v, *m.kernel_args(), n_samples, steps_per_sample, state, *out, 0, False, NO_ACC, NO_ACC)
     for o in out:
         assert np.all(np.isfinite(o))
     return out
@@ -24,7 +18,6 @@ def run_kernel(m, u, v, state, n_samples, steps_per_sample=1):
 
 def initial_state(m):
     return m.u0.copy(), np.zeros_like(m.u0), np.array([0.0, 1.0, m.u0[-1], 0.0])
-
 
 
 def kernel_and_twin(m, steps=300):

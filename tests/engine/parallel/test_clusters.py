@@ -112,14 +112,14 @@ def test_silent_scheduler_holds_no_compute_slot(listener, monkeypatch):
     """The map tab set to a configured silent scheduler: the run fails within about 5 s with a message naming
     it, and meanwhile it held no compute slot — another session's Run starts at once (in the probe a third
     session waited 83 s 'for a free compute slot')."""
-    from dashboard import runs
     from dashboard.app import App
+    from dashboard.runs import queue
 
-    monkeypatch.setattr(runs, "QUEUE", runs.RunQueue(slots=1))
+    monkeypatch.setattr(queue, "QUEUE", queue.RunQueue(slots=1))
     a, b = App(), App()
     for app in (a, b):
         app.session.update(QUICK)
-        app.design.runner.queue = app.runner.queue = runs.QUEUE
+        app.design.runner.queue = app.runner.queue = queue.QUEUE
     a.design.offer(clusters.configured({"DETF_SCHEDULERS": f"silent={listener.address}"}))
     a.design.scheduler = "silent"
     a.design.x_settings.param.update(start=75.0, stop=100.0, count=2)
@@ -129,7 +129,7 @@ def test_silent_scheduler_holds_no_compute_slot(listener, monkeypatch):
     while listener.accepted == 0 and time.monotonic() - t0 < 5:
         time.sleep(0.02)
     assert listener.accepted >= 1
-    assert runs.QUEUE.busy == 0, "the connecting run took a compute slot"
+    assert queue.QUEUE.busy == 0, "the connecting run took a compute slot"
     assert a.design.runner.wait(10)
     assert time.monotonic() - t0 <= 6.0
     assert "cannot reach a dask scheduler" in a.session.alert and listener.address in a.session.alert

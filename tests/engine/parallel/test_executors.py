@@ -18,10 +18,12 @@ import pytest
 
 from conftest import REPO, STUDY_CASE
 from engine import study
-from engine.parallel import executors
 from engine.case import load_case
 from engine.errors import InputError
-from engine.parallel.executors import DaskExecutor, LocalExecutor, RunRequest
+from engine.parallel import clusters, executors
+from engine.parallel.executors import DaskExecutor, LocalExecutor
+from engine.parallel.warm_up import WarmUp
+from engine.transient.runner import RunRequest
 from engine.transient.runner import run_batch as simulate_batch
 
 QUICK = {"numerics.duration": 3.0, "numerics.transient": 1.0, "numerics.element_length": 8.0}
@@ -84,7 +86,7 @@ def test_dask_sweep_equals_local_sweep(quick_case, local_sweep, cluster):
     assert seen[-1][0] == seen[-1][1] == pytest.approx(QUICK["numerics.duration"] * runs)
     # The kernels were compiled/loaded once per worker at start-up, by the warm-up plugin.
     plugins = cluster[1].run(lambda dask_worker: list(dask_worker.plugins))
-    assert len(plugins) == 2 and all(executors.WarmUp.name in p for p in plugins.values())
+    assert len(plugins) == 2 and all(WarmUp.name in p for p in plugins.values())
 
 
 def test_worker_killed_mid_sweep_loses_nothing(quick_case, local_sweep, cluster):
@@ -157,18 +159,18 @@ def test_unreachable_scheduler_is_an_input_error_quickly():
     address = f"tcp://127.0.0.1:{_free_port()}"
     t0 = time.perf_counter()
     with pytest.raises(InputError, match="cannot reach a dask scheduler"):
-        executors.executor_from(address, timeout=2.0)
+        clusters.executor_from(address, timeout=2.0)
     assert time.perf_counter() - t0 < 10.0
 
 
 def test_executor_from_names(monkeypatch):
     """'' / 'threads' mean this machine's threads (None); the DETF_SCHEDULER variable is read when no spec is
     given."""
-    monkeypatch.delenv(executors.ENV_VAR, raising=False)
-    assert executors.executor_from(None) is None and executors.executor_from("threads") is None
-    monkeypatch.setenv(executors.ENV_VAR, f"tcp://127.0.0.1:{_free_port()}")
+    monkeypatch.delenv(clusters.ENV_VAR, raising=False)
+    assert clusters.executor_from(None) is None and clusters.executor_from("threads") is None
+    monkeypatch.setenv(clusters.ENV_VAR, f"tcp://127.0.0.1:{_free_port()}")
     with pytest.raises(InputError):
-        executors.executor_from(None, timeout=1.0)
+        clusters.executor_from(None, timeout=1.0)
 
 
 def detf_cli(*args, env=None):
@@ -189,7 +191,7 @@ def test_cli_unreachable_scheduler_exits_2_quickly():
     t0 = time.perf_counter()
     r = detf_cli(*args, "--scheduler", address)
     assert r.returncode == 2, r.stderr
-    assert time.perf_counter() - t0 - t_base < executors.CONNECT_TIMEOUT + 10.0
+    assert time.perf_counter() - t0 - t_base < clusters.CONNECT_TIMEOUT + 10.0
     last = r.stderr.strip().splitlines()[-1]
     assert last.startswith("detf: error: scheduler") and address in last
     env = dict(os.environ, DETF_SCHEDULER=address)
@@ -204,7 +206,7 @@ def test_cli_sweep_through_scheduler_equals_local(cluster):
     import json
 
     args = ["sweep", STUDY_CASE, "--param", "oscillator.distance_from_bit", "--values", "75:150:25", *QUICK_ARGS]
-    env = {k: v for k, v in os.environ.items() if k != executors.ENV_VAR}
+    env = {k: v for k, v in os.environ.items() if k != clusters.ENV_VAR}
     local = detf_cli(*args, env=env)
     remote = detf_cli(*args, "--scheduler", cluster[0].scheduler_address, env=env)
     assert local.returncode == 0 and remote.returncode == 0, remote.stderr
@@ -220,8 +222,9 @@ LONG = {"numerics.duration": 3600.0, "numerics.transient": 1.0, "numerics.elemen
 def test_cancel_frees_every_worker_within_a_second(quick_case, cluster, kind):
     """Cancel during a sweep of long runs (3600 s simulated each, seconds of CPU per batch): the sweep raises
     Cancelled and every worker is free again within 1 s of the cancel — batches already running stop too,
-    not only the queued ones (on dask a batch used to run to its end on its worker). 1 s is the issue's
-    bound; the checks poll every 0.25 s (dask) / the runner's chunk (threads), well inside it."""
+    not only the queued ones (on dask a batch used to run to its end on its worker). 1 s is the bound a user
+    waiting on Cancel should see; the checks poll every 0.25 s (dask) / the runner's chunk (threads), well
+    inside it."""
     case = quick_case.with_values(LONG)
     cancel = threading.Event()
     ex = LocalExecutor(2) if kind == "threads" else DaskExecutor(cluster[1])

@@ -1,4 +1,4 @@
-"""Default numerics against the converged answer (the accuracy claim of issue 7), slow.
+"""Default numerics against the converged answer (the accuracy the default mesh and run length promise), slow.
 
 Converged = element 1 m, 120 s fixed duration averaged after 10 s (README: the mesh is converged to < 0.1 %
 below 4 m, and 110 s of averaging pins the mean to ~0.01 kN). The default numerics (element length from the
@@ -21,7 +21,7 @@ PLACEMENTS = list(np.arange(75.0, 451.0, 25.0))
 
 
 def within(default, converged):
-    """The issue's accuracy condition: within 1 % or 0.3 kN of the converged DETF."""
+    """The accuracy the defaults promise: within 1 % or 0.3 kN of the converged DETF."""
     return abs(default - converged) <= max(0.01 * abs(converged), 300.0)
 
 

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from engine import study
+from engine.transient import runner
 
 from conftest import short
 
@@ -12,7 +13,7 @@ def test_block_mean_error_of_white_noise():
     uncertainty (20 blocks: relative s.e. of the estimate ≈ 1/√(2·19) ≈ 16 %, so allow 50 %)."""
     rng = np.random.default_rng(7)
     x = rng.normal(5.0, 2.0, 100_000)
-    mean, err = study.block_mean(x, 20)
+    mean, err = runner.block_mean(x, 20)
     assert mean == pytest.approx(5.0, abs=4 * 2.0 / np.sqrt(len(x)))
     assert err == pytest.approx(2.0 / np.sqrt(len(x)), rel=0.5)
 
@@ -21,7 +22,7 @@ def test_block_mean_error_grows_for_correlated_samples():
     """A slowly varying signal: the block error is far larger than the naive σ/√n (which would hide it)."""
     t = np.linspace(0, 10, 100_000)
     x = np.sin(2 * np.pi * 0.35 * t) + np.random.default_rng(1).normal(0, 0.1, t.size)
-    _, err = study.block_mean(x, 10)
+    _, err = runner.block_mean(x, 10)
     assert err > 10 * x.std() / np.sqrt(x.size)
 
 

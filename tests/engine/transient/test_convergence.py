@@ -8,6 +8,7 @@ import math
 import pytest
 
 from engine import study
+from engine.transient import runner
 
 from conftest import short
 
@@ -47,7 +48,7 @@ def test_mean_wob_converged_in_run_length(study_case, with_tool):
     """The running mean after the transient has settled: the mean WOB over 10–35 s and over 35–60 s (disjoint
     windows) differ by less than 0.05 % (≈ 50 N), and by less than four of their combined block errors."""
     run = study.simulate(short(study_case, duration=60.0, transient=10.0), with_tool=with_tool)
-    first, err1 = study.block_mean(run.wob[(run.time > 10) & (run.time <= 35)], 5)
-    second, err2 = study.block_mean(run.wob[run.time > 35], 5)
+    first, err1 = runner.block_mean(run.wob[(run.time > 10) & (run.time <= 35)], 5)
+    second, err2 = runner.block_mean(run.wob[run.time > 35], 5)
     assert abs(first - second) < 5e-4 * second
     assert abs(first - second) < 4 * math.hypot(err1, err2)

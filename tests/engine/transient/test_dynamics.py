@@ -13,7 +13,7 @@ from engine.transient import dynamics
 
 
 from conftest import short, straight_case
-from support.kernels import NO_ACC, initial_state, kernel_and_twin, kernel_args, run_kernel  # noqa: F401
+from support.kernels import NO_ACC, initial_state, kernel_and_twin, run_kernel  # noqa: F401
 
 
 def wave_speed(case):

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from engine import study
-from engine.transient import dynamics, runner
 from engine.case import parse_case
+from engine.transient import dynamics, runner
+from engine.transient.steppers import BatchGroup, Job
 
 from conftest import short
 
@@ -16,12 +17,7 @@ def _single(model, n_samples, sps):
     u, v = model.u0.copy(), np.zeros_like(model.u0)
     state = np.array([0.0, 1.0, model.u0[-1], 0.0])
     out = [np.empty(n_samples) for _ in range(3)]
-    dynamics.advance(u, v, model.k, model.dt_over_m, model.stick, model.stick_static, model.damp,
-                     model.load.copy(), model.mass, model.osc_node, model.osc_pair_node, model.osc_amp,
-                     model.osc_omega, model.bit_fric, model.bit_fric_static, model.bit_damp_c, model.wob_th,
-                     model.inv_c_rop, model.fixed_bit, model.contact_a, model.contact_b, model.contact_c,
-                     model.fric_coef, model.update_contact, model.dt, n_samples, sps, state, *out, 0,
-                     False, np.zeros(0), np.zeros(0))
+    dynamics.advance(u, v, *model.kernel_args(), n_samples, sps, state, *out, 0, False, np.zeros(0), np.zeros(0))
     return u, v, out
 
 
@@ -34,7 +30,7 @@ def models(study_case):
              (case.with_values({"oscillator.distance_from_bit": 333.0, "oscillator.frequency": 18.0,
                                 "oscillator.force_model": "pump_open"}), True),
              (case, False)]
-    ms = [runner._plan(c, t)[0] for c, t in cases]
+    ms = [runner.planned_model(c, t)[0] for c, t in cases]
     dt = min(m.dt for m in ms)
     from dataclasses import replace
     return [replace(m, dt=dt) for m in ms]
@@ -45,8 +41,8 @@ def test_batched_kernel_matches_single_kernel(models):
     give the single-run kernel's WOB, bit and surface velocity and final node fields to 1e-12 (relative to the
     field's scale) — the same arithmetic, only reordered over runs; in practice bit for bit."""
     sps, n = 4, 300
-    job = [runner._Job(i, None, m, True, None, n, True) for i, m in enumerate(models)]
-    g = runner._Group(job, models[0].dt, sps)
+    job = [Job(i, None, m, True, None, n, True) for i, m in enumerate(models)]
+    g = BatchGroup(job, models[0].dt, sps)
     assert len({m.n_nodes for m in models}) > 1  # padding is exercised
     g.advance(0, n)
     for b, m in enumerate(models):
@@ -70,7 +66,7 @@ def test_batched_kernel_tiles_match_the_single_kernel_at_their_edges(study_case,
         case = parse_case(runner.WARM_UP_DOCUMENT).with_value("numerics.element_length", 15.0)  # < one tile
     else:
         case = study_case.with_value("numerics.element_length", 8.0)
-    base, sps = runner._plan(case, True)
+    base, sps = runner.planned_model(case, True)
     n = base.n_nodes - 1
     assert (n < r) == (document_nodes == "tiny")
     rows = sorted({x for x in (0, 1, r - 2, r - 1, r, r + 1, 2 * r - 7, 3 * r, n - 1, n) if 0 <= x <= n})
@@ -78,8 +74,8 @@ def test_batched_kernel_tiles_match_the_single_kernel_at_their_edges(study_case,
                       osc_amp=2e4 + 100 * i)
               for i, x in enumerate(rows)]
     steps = 3 * dynamics.TILE_STEPS + 5
-    jobs = [runner._Job(i, None, m, True, None, steps, True) for i, m in enumerate(models)]
-    g = runner._Group(jobs, base.dt, 1)
+    jobs = [Job(i, None, m, True, None, steps, True) for i, m in enumerate(models)]
+    g = BatchGroup(jobs, base.dt, 1)
     g.advance(0, steps)
     for b, m in enumerate(models):
         u, v, (wob, vbit, vtop) = _single(m, steps, 1)
@@ -91,8 +87,8 @@ def test_batched_kernel_tiles_match_the_single_kernel_at_their_edges(study_case,
 def test_dropping_a_run_does_not_change_the_others(models):
     """Finished runs drop out (arrays compacted, padding trimmed): the runs left continue exactly as if alone."""
     sps, n = 4, 200
-    jobs = [runner._Job(i, None, m, True, None, 2 * n, True) for i, m in enumerate(models)]
-    g = runner._Group(jobs, models[0].dt, sps)
+    jobs = [Job(i, None, m, True, None, 2 * n, True) for i, m in enumerate(models)]
+    g = BatchGroup(jobs, models[0].dt, sps)
     g.advance(0, n)
     jobs[0].done = True
     g.drop_done()
@@ -104,8 +100,8 @@ def test_dropping_a_run_does_not_change_the_others(models):
 
 
 def test_static_friction_holds_a_node_the_kinetic_would_let_slide():
-    """The stick rule of Seam C: a node at rest (v = 0.0 exactly) is held if the μ_s impulse can stop it,
-    a moving one only by the μ_k impulse. One free node with load F: stick_static > F Δt/m > stick."""
+    """The stick rule with static friction above kinetic: a node at rest (v = 0.0 exactly) is held if the μ_s
+    impulse can stop it, a moving one only by the μ_k impulse. One free node with load F: stick_static > F Δt/m > stick."""
     m, dt, f = 10.0, 1e-3, 5.0
     def run(v0):
         u, v = np.zeros((2, 1)), np.full((2, 1), v0)

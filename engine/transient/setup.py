@@ -1,0 +1,152 @@
+"""From a case to the model a run steps: the case's trajectory and string (with or without the tool), its
+buoyancy, its static soft-string profile (`torque_drag`), the mesh, and `build_model`, which starts a run in
+the static slack-off state at the target WOB after checking it against `engine.limits`.
+
+    build_model(case, with_tool=True, coarsen=1.0, hookload=None) -> Model
+    torque_drag(case, mode="slackoff", wob=None) -> TorqueDrag
+
+It sits below the runner (which builds every run's model here) and the study (which re-exports it).
+"""
+from __future__ import annotations
+
+from engine import limits
+from engine.case import Case
+from engine.errors import InputError
+from engine.td.softstring import TorqueDrag, soft_string
+from engine.transient.model import POINTS_PER_WAVELENGTH, Model, assemble, element_length_for
+from engine.well.mud import buoyancy_factor
+from engine.well.string import insert_oscillator, lay_out
+from engine.well.trajectory import Trajectory, minimum_curvature
+
+
+def trajectory_of(case: Case) -> Trajectory:
+    """The case's well path by minimum curvature, down to its bit depth."""
+    return minimum_curvature(case.survey, bit_depth=case.bit_depth)
+
+
+def segments_of(case: Case, with_tool: bool):
+    """The case's string laid out from the bit up, with the tool in place if `with_tool` (and the case has one)."""
+    segs = lay_out(case.string, case.bit_depth)
+    # No oscillator block (a T&D-only case): the string as it is.
+    return insert_oscillator(segs, case.oscillator) if with_tool and case.oscillator is not None else segs
+
+
+def buoyancy(case: Case) -> float:
+    """The buoyancy factor of the string in the case's mud (dimensionless)."""
+    # The string's steel density: the first component's (all library parts are steel).
+    return buoyancy_factor(case.mud.density, case.string[0].density)
+
+
+def tool_md(case: Case) -> tuple[float, float]:
+    """MD of the tool's top and bottom (m)."""
+    o = case.oscillator
+    return (case.bit_depth - o.distance_from_bit - o.length, case.bit_depth - o.distance_from_bit)
+
+
+def torque_drag(case: Case, mode: str = "slackoff", wob: float | None = None, with_tool: bool = True,
+                max_step: float = 1.0) -> TorqueDrag:
+    """Static soft-string profile of the case (tool in place by default). wob in N; default the case's WOB
+    when sliding, 0 (off bottom) for pickup and rotating."""
+    if wob is None:
+        wob = case.drilling.wob if mode == "slackoff" else 0.0
+    return soft_string(trajectory_of(case), case.bit_depth, segments_of(case, with_tool), buoyancy(case),
+                       case.hole.friction_cased, case.hole.friction_open, case.hole.casing_shoe, mode, wob,
+                       max_step=max_step, hole_diameter=case.hole.bit_diameter,
+                       helical_contact=case.numerics.helical_contact, **_pump_open_pair(case, with_tool))
+
+
+def build_model(case: Case, with_tool: bool = True, coarsen: float = 1.0, hookload: float | None = None) -> Model:
+    """The lumped model of a run on `case`, initialised in the static slack-off state at the target WOB.
+
+    The mesh is the case's (`element_length`), the same with and without the tool; `coarsen` = 2 gives the
+    coarser companion run used for the numerical-error estimate.
+
+    With `hookload` (N) the run holds that hookload instead (the 'hookload' DETF basis: the tool run keeps the
+    baseline's): the static state is then the one at the WOB that hookload gives for this string, found by
+    secant steps. (The hookload does not fall 1:1 with the WOB: in the build section the tension lifts the pipe
+    off the low side, so a lower WOB lowers the contact too; on the study case ≈ 1.8 N of hookload per N.)
+    """
+    wob = case.drilling.wob
+    model = _model_at(case, with_tool, wob, coarsen)
+    if hookload is None:
+        return model
+    prev = None
+    for _ in range(8):
+        miss = model.hookload - hookload
+        if abs(miss) < 1e-3 * max(1.0, abs(hookload)) * 1e-3:
+            break
+        slope = -1.0 if prev is None else (model.hookload - prev[1]) / (wob - prev[0])
+        if not slope < 0:  # the hookload must fall as the WOB rises; else fall back to 1:1
+            slope = -1.0
+        prev = (wob, model.hookload)
+        wob = wob - miss / slope
+        if not wob > case.drilling.wob_threshold:
+            raise InputError(f"study.detf_basis hookload: the baseline's hookload gives the tool string a static "
+                             f"WOB of {wob / 1e3:.1f} kN, at or below drilling.wob_threshold")
+        model = _model_at(case, with_tool, wob, coarsen)
+    return model
+
+
+def _model_at(case: Case, with_tool: bool, wob: float, coarsen: float = 1.0) -> Model:
+    traj = trajectory_of(case)
+    segs = segments_of(case, with_tool)
+    h, mesh_notes = element_length(case, coarsen)
+    _check_mesh(case, segs, with_tool, h)
+    static = soft_string(traj, case.bit_depth, segs, buoyancy(case), case.hole.friction_cased,
+                         case.hole.friction_open, case.hole.casing_shoe, "slackoff", wob,
+                         max_step=min(1.0, h / 2), hole_diameter=case.hole.bit_diameter,
+                         helical_contact=case.numerics.helical_contact, **_pump_open_pair(case, with_tool))
+    check_reachable(static)
+    n = case.numerics
+    pump_open = case.tool.pump_open_force if (with_tool and case.tool is not None) else 0.0
+    model = assemble(segs, case.bit_depth, traj, static, case.hole.friction_cased, case.hole.friction_open,
+                     case.hole.casing_shoe, buoyancy(case), n.damping, case.oscillator if with_tool else None,
+                     wob, case.drilling.wob_threshold, case.drilling.c_rop, h,
+                     time_step_safety=n.time_step_safety, fixed_bit=n.bit_model == "fixed",
+                     update_contact=n.contact_update, plastic_viscosity=case.mud.plastic_viscosity,
+                     hole_diameter=case.hole.bit_diameter, notes=mesh_notes,
+                     static_friction_ratio=case.hole.static_friction_ratio, pump_open_force=pump_open)
+    limits.check_run(model.n_nodes, model.dt, n.longest, n.sample_interval,  # before any run allocates
+                     "numerics.duration" if n.fixed else "numerics.max_duration")
+    return model
+
+
+def element_length(case: Case, coarsen: float = 1.0) -> tuple[float, tuple[str, ...]]:
+    """The case's element length (m) and notes, the same for the tool run and its baseline (see
+    `engine.transient.model.element_length_for`); `coarsen` multiplies it (a coarser companion run)."""
+    h, notes = element_length_for(case.numerics.element_length, lay_out(case.string, case.bit_depth),
+                                  case.oscillator)
+    return h * coarsen, notes
+
+
+def _check_mesh(case: Case, segs, with_tool: bool, element: float) -> None:
+    """Refuse a mesh above `limits.MAX_NODES` before it is built (element refinement can explode it)."""
+    # The tool run is checked from the requested length, so a refinement to resolve the wavelength is named as
+    # the cause; the baseline shares the tool run's (already refined) mesh.
+    requested = case.numerics.element_length
+    limits.check_mesh(case.bit_depth, requested if (with_tool and requested) else element,
+                      min(s.component.wave_speed for s in segs),
+                      case.oscillator.frequency if with_tool else None, POINTS_PER_WAVELENGTH)
+
+
+def check_reachable(static: TorqueDrag) -> None:
+    """Refuse a slack-off state the rig cannot hold: lock-up below surface, or a hookload below zero (the
+    whole string's weight slacked off and still short of the WOB)."""
+    if static.locked:
+        raise InputError(f"drilling.wob: {static.wob / 1e3:g} kN cannot be reached — the string locks up "
+                         f"(helically buckled, its wall contact runs away) at MD {static.lockup_md:.0f} m; "
+                         f"see `detf td --mode slackoff` for the WOB that can be reached")
+    if static.hookload < 0:
+        raise InputError(f"drilling.wob: {static.wob / 1e3:g} kN cannot be reached — it needs a hookload of "
+                         f"{static.hookload / 1e3:.1f} kN (the surface would have to push); see "
+                         f"`detf td --mode slackoff` for the WOB that can be reached")
+
+
+def _pump_open_pair(case: Case, with_tool: bool) -> dict:
+    """soft_string's point forces for the mean pump-open force: + down at the shock tool's lower end, − at
+    its top (distances from the bit, N); none without the tool or the force."""
+    force = case.tool.pump_open_force if (with_tool and case.tool is not None) else 0.0
+    if not force:
+        return {}
+    osc = case.oscillator
+    return {"point_forces": ((osc.pulser_distance, force), (osc.distance_from_bit + osc.length, -force))}
