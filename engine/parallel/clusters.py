@@ -257,8 +257,7 @@ def shared(spec: str, timeout: float = CONNECT_TIMEOUT):
                 cluster, client = local_cluster()
                 ex = DaskExecutor(client, cluster=cluster)
             else:
-                ex = DaskExecutor(connect(spec, timeout))
-                ex.owned = True  # closed with the process
+                ex = DaskExecutor(connect(spec, timeout), own=True)  # its client is closed with the process
             with _LOCK:
                 _SHARED[spec] = ex
         return ex
