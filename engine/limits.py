@@ -38,12 +38,12 @@ class Cost:
 
 def estimated_nodes(bit_depth: float, element_length: float, min_wave_speed: float,
                     frequency: float | None, points_per_wavelength: int) -> tuple[int, str]:
-    """Nodes of the mesh before it is built (m, m, m/s, Hz) and the input that sets the element length."""
+    """Nodes of the mesh before it is built (m, m, m/s, Hz) and the case key that sets the element length."""
     h, driver = element_length, "numerics.element_length"
     if frequency:
         limit = min_wave_speed / frequency / points_per_wavelength  # the refinement `model.assemble` applies
         if limit < h:
-            h, driver = limit, "oscillator.frequency (the mesh is refined to resolve its wavelength)"
+            h, driver = limit, "oscillator.frequency"
     return int(math.ceil(bit_depth / h)) + 3, driver
 
 
@@ -52,8 +52,10 @@ def check_mesh(bit_depth: float, element_length: float, min_wave_speed: float, f
     """Refuse a run whose mesh would exceed MAX_NODES, before any array is allocated."""
     nodes, driver = estimated_nodes(bit_depth, element_length, min_wave_speed, frequency, points_per_wavelength)
     if nodes > MAX_NODES:
-        raise InputError(f"{driver}: the run would need about {nodes:,} mesh nodes; the limit is {MAX_NODES:,} "
-                         f"(bit depth {bit_depth:g} m, element length {bit_depth / (nodes - 3):.3g} m)")
+        why = " (the mesh is refined to resolve its wavelength)" if driver == "oscillator.frequency" else ""
+        raise InputError(f"{driver}{why}: the run would need about {nodes:,} mesh nodes; the limit is "
+                         f"{MAX_NODES:,} (bit depth {bit_depth:g} m, element length {bit_depth / (nodes - 3):.3g} m)",
+                         key=driver)
 
 
 def run_cost(n_nodes: int, dt: float, duration: float, sample_interval: float) -> Cost:
@@ -71,15 +73,16 @@ def check_run(n_nodes: int, dt: float, duration: float, sample_interval: float,
     cost = run_cost(n_nodes, dt, duration, sample_interval)
     if cost.samples > MAX_SAMPLES:
         raise InputError(f"numerics.sample_interval: {duration:g} s sampled every {sample_interval:g} s is "
-                         f"{cost.samples:,} samples; the limit is {MAX_SAMPLES:,} per run")
+                         f"{cost.samples:,} samples; the limit is {MAX_SAMPLES:,} per run",
+                         key="numerics.sample_interval")
     if cost.node_steps > MAX_NODE_STEPS:
         raise InputError(f"{duration_key}: {n_nodes:,} nodes x {cost.node_steps / n_nodes:,.0f} time steps "
                          f"({dt:.3g} s each, set by the stiffest, lightest element, e.g. "
                          f"oscillator.shock_tool_stiffness) is {cost.node_steps:.3g} node-steps; the limit is "
-                         f"{MAX_NODE_STEPS:.3g} per run")
+                         f"{MAX_NODE_STEPS:.3g} per run", key=duration_key)
     if cost.bytes > MAX_RUN_BYTES:
         raise InputError(f"{duration_key}: the run would hold about {cost.bytes / 2**20:,.0f} MB; the limit is "
-                         f"{MAX_RUN_BYTES // 2**20} MB per run")
+                         f"{MAX_RUN_BYTES // 2**20} MB per run", key=duration_key)
     return cost
 
 
@@ -87,12 +90,12 @@ def check_study(runs: int, samples_per_run: int, what: str = "--values") -> None
     """Refuse a sweep of more than MAX_STUDY_RUNS runs, or whose kept results exceed MAX_STUDY_BYTES."""
     if runs > MAX_STUDY_RUNS:
         raise InputError(f"{what}: the sweep needs {runs:,} runs (values x series values); the limit is "
-                         f"{MAX_STUDY_RUNS:,}")
+                         f"{MAX_STUDY_RUNS:,}", key=what)
     size = 2 * runs * samples_per_run * _BYTES_PER_SAMPLE  # at worst one baseline per run with the tool
     if size > MAX_STUDY_BYTES:
         raise InputError(f"{what}: {runs:,} runs of {samples_per_run:,} samples would hold about "
                          f"{size / 2**20:,.0f} MB; the limit is {MAX_STUDY_BYTES // 2**20} MB (sample less "
-                         f"often or sweep fewer values)")
+                         f"often or sweep fewer values)", key=what)
 
 
 # ------------------------------------------------------------------------------------------------ calibration
@@ -111,7 +114,8 @@ def check_fit(depths: int, modes: int, what: str = "measured hookloads") -> None
     if depths * modes > MAX_FIT_HOOKLOADS:
         raise InputError(f"{what}: {depths:,} distinct bit depths x {modes} mode(s) would need {depths * modes:,} "
                          f"model hookloads per fit step; the limit is {MAX_FIT_HOOKLOADS:,} (thin the readings: "
-                         f"keep about one in {-(-depths * modes // MAX_FIT_HOOKLOADS)}, e.g. one per stand)")
+                         f"keep about one in {-(-depths * modes // MAX_FIT_HOOKLOADS)}, e.g. one per stand)",
+                         key=what)
 
 
 # ---------------------------------------------------------------------------------------- survey and hookload files
@@ -131,7 +135,7 @@ def check_survey_stations(count: int, where: str) -> None:
     ('survey.stations', 'LAS ~ASCII section')."""
     if count > MAX_SURVEY_STATIONS:
         raise InputError(f"{where}: {count:,} stations or more; the limit is {MAX_SURVEY_STATIONS:,} (a real "
-                         f"survey has a few thousand at most)")
+                         f"survey has a few thousand at most)", key=where)
 
 
 # ------------------------------------------------------------------------------------------ a whole study's work
@@ -154,13 +158,13 @@ def check_study_work(runs: int, node_steps_per_run: float, samples_per_run: int,
     above MAX_STUDY_NODE_STEPS in all, or whose kept results exceed MAX_STUDY_BYTES; `what` names the inputs
     that set its size."""
     if runs > max_runs:
-        raise InputError(f"{what}: the study needs {runs:,} runs; the limit is {max_runs:,}")
+        raise InputError(f"{what}: the study needs {runs:,} runs; the limit is {max_runs:,}", key=what)
     total = 2 * runs * node_steps_per_run  # at worst one baseline per run with the tool
     if total > MAX_STUDY_NODE_STEPS:
         raise InputError(f"{what}: {runs:,} runs of up to {node_steps_per_run:.3g} node-steps each (with their "
                          f"baselines {total:.3g}) exceed the study limit of {MAX_STUDY_NODE_STEPS:.3g} "
-                         f"node-steps (fewer samples or placements, or a shorter numerics.max_duration)")
+                         f"node-steps (fewer samples or placements, or a shorter numerics.max_duration)", key=what)
     size = 2 * runs * samples_per_run * _BYTES_PER_SAMPLE
     if size > MAX_STUDY_BYTES:
         raise InputError(f"{what}: {runs:,} runs of {samples_per_run:,} samples would hold about "
-                         f"{size / 2**20:,.0f} MB; the limit is {MAX_STUDY_BYTES // 2**20} MB")
+                         f"{size / 2**20:,.0f} MB; the limit is {MAX_STUDY_BYTES // 2**20} MB", key=what)

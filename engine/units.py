@@ -1,51 +1,87 @@
-"""Quantities with units at the edges of the engine.
+"""Quantities with units at the edges of the engine, and the one table of the units people read.
 
 A value in a case file, on the command line or in a widget is either a plain number, taken to be in
 SI base units, or a string with a unit (``"60 kN"``, ``"6.5 m/h"``, ``"19.5 lb/ft"``, ``"10.4 ppg"``).
 `to_si` turns it into a float in SI base units after checking that its dimension is the one the
 key needs, so ``"60 kg"`` for a force is refused with a message naming the key.
+
+`UNITS` says, for every dimension a value can have, its SI unit, the unit a driller reads in each unit
+system ('si', 'field') and the unit `detf --units field` writes. The command line, the engine's sentences
+(`engine.wording`) and the dashboard all read it; `display` gives a unit's label and its factor, every factor
+from pint.
 """
 from __future__ import annotations
 
 import functools
 import math
 import re
+from dataclasses import dataclass
 
 import pint
 
 from engine.errors import InputError
 
-# Dimension name used in the case schema -> an SI unit of that dimension.
-SI_UNIT = {
-    "length": "m",
-    "force": "N",
-    "time": "s",
-    "frequency": "Hz",
-    "speed": "m/s",
-    "stiffness": "N/m",
-    "linear_mass": "kg/m",
-    "density": "kg/m^3",
-    "pressure": "Pa",
-    "viscosity": "Pa*s",
-    "flow_rate": "m^3/s",
-    "damping": "N*s/m^2",
-    "mass": "kg",
-    "area": "m^2",
-    "angle": "deg",  # angles stay in degrees at the edges; the engine converts
-    "dimensionless": "",
-}
+SYSTEMS = ("si", "field")
 
-# Units a driller reads in each unit system, for output and widgets.
-DISPLAY_UNIT = {
-    "si": {"length": "m", "force": "kN", "time": "s", "frequency": "Hz", "speed": "m/h",
-           "stiffness": "N/m", "linear_mass": "kg/m", "density": "kg/m^3", "pressure": "Pa",
-           "viscosity": "mPa*s", "flow_rate": "L/s", "damping": "N*s/m^2", "diameter": "mm",
-           "force_per_length": "N/m"},
-    "field": {"length": "ft", "force": "klbf", "time": "s", "frequency": "Hz", "speed": "ft/h",
-              "stiffness": "lbf/in", "linear_mass": "lb/ft", "density": "ppg", "pressure": "lbf100ft2",
-              "viscosity": "cP", "flow_rate": "gpm", "damping": "N*s/m^2", "diameter": "in",
-              "force_per_length": "lbf/ft"},
+# Dimension -> (SI unit, unit shown in 'si', unit shown in 'field', unit `detf --units field` writes), in
+# pint's spelling. The SI unit is what the engine computes in, what a bare number in a case file means and what
+# `detf --units si` writes. The dimensions are finer than the case schema's where a driller reads two units
+# for one SI unit: a bit diameter (mm, in) is a length like a depth (m, ft), a Young's modulus (GPa, Mpsi) a
+# pressure like a yield point (Pa, lbf/100ft²). The command line's data columns stay in SI for the mud, masses
+# and areas, and keep lbf/in for a stiffness (the dashboard reads klbf/in, as it reads MN/m in SI), so the
+# columns of existing scripts keep their names.
+UNITS = {
+    #                     SI          shown: si        shown: field      --units field
+    "length":            ("m",        "m",             "ft",             "ft"),
+    "diameter":          ("m",        "mm",            "in",             "m"),
+    "force":             ("N",        "kN",            "klbf",           "klbf"),
+    "force_per_length":  ("N/m",      "N/m",           "lbf/ft",         "lbf/ft"),
+    "torque":            ("N*m",      "kN*m",          "ft*lbf",         "ft*lbf"),
+    "stiffness":         ("N/m",      "MN/m",          "klbf/in",        "lbf/in"),
+    "speed":             ("m/s",      "m/h",           "ft/h",           "ft/h"),
+    "frequency":         ("Hz",       "Hz",            "Hz",             "Hz"),
+    "time":              ("s",        "s",             "s",              "s"),
+    "linear_mass":       ("kg/m",     "kg/m",          "lb/ft",          "kg/m"),
+    "density":           ("kg/m^3",   "kg/m^3",        "ppg",            "kg/m^3"),
+    "viscosity":         ("Pa*s",     "mPa*s",         "cP",             "Pa*s"),
+    "pressure":          ("Pa",       "Pa",            "lbf100ft2",      "Pa"),
+    "modulus":           ("Pa",       "GPa",           "Mpsi",           "Pa"),
+    "flow_rate":         ("m^3/s",    "L/s",           "gpm",            "m^3/s"),
+    "damping":           ("N*s/m^2",  "N*s/m^2",       "N*s/m^2",        "N*s/m^2"),
+    "mass":              ("kg",       "kg",            "lb",             "kg"),
+    "area":              ("m^2",      "m^2",           "in^2",           "m^2"),
+    "angle":             ("deg",      "deg",           "deg",            "deg"),  # angles stay in degrees
+    "dls":               ("rad/m",    "deg_per_30m",   "deg_per_100ft",  "rad/m"),  # dogleg severity
+    "dimensionless":     ("",         "",              "",               ""),
+    "count":             ("",         "",              "",               ""),
 }
+# How a unit is printed for people, where that differs from pint's spelling.
+LABELS = {"kg/m^3": "kg/m³", "mPa*s": "mPa·s", "lbf100ft2": "lbf/100ft²", "N*s/m^2": "N·s/m²", "kN*m": "kN·m",
+          "ft*lbf": "ft·lbf", "m^2": "m²", "in^2": "in²", "deg": "°", "deg_per_30m": "°/30m",
+          "deg_per_100ft": "°/100ft"}
+
+
+@dataclass(frozen=True)
+class DisplayUnit:
+    """A unit as people read it: pint's spelling, the printed label ('' for a plain number) and the factor
+    from the SI value (shown value = SI value × factor)."""
+
+    unit: str
+    label: str
+    factor: float
+
+
+@functools.lru_cache(maxsize=None)
+def display(dimension: str, system: str) -> DisplayUnit:
+    """The unit a driller reads values of `dimension` in, in unit system 'si' or 'field'."""
+    unit = UNITS[dimension][{"si": 1, "field": 2}[system]]
+    return DisplayUnit(unit=unit, label=LABELS.get(unit, unit), factor=convert(1.0, dimension, unit))
+
+
+def written(dimension: str, system: str) -> str:
+    """The unit (pint's spelling) `detf --units SYSTEM` writes values of `dimension` in."""
+    si, _, _, field = UNITS[dimension]
+    return {"si": si, "field": field}[system]
 
 
 @functools.lru_cache(maxsize=1)
@@ -58,6 +94,9 @@ def registry() -> pint.UnitRegistry:
     ureg.define("gpm = gallon / minute")
     ureg.define("klbf = 1000 * lbf")
     ureg.define("ppf = pound / foot")
+    # dogleg severity as drillers quote it: degrees per 30 m or per 100 ft of hole.
+    ureg.define("deg_per_30m = degree / (30 * meter)")
+    ureg.define("deg_per_100ft = degree / (100 * foot)")
     return ureg
 
 
@@ -78,16 +117,16 @@ def check_grammar(text: str, key: str, typed: str | None = None) -> None:
 
     Raises InputError naming `key`, quoting at most a short piece of what was `typed` (default `text`).
     """
-    from_user = _cut(text if typed is None else typed)
+    from_user = shorten(text if typed is None else typed)
     if len(text) > MAX_QUANTITY_CHARS:
         raise InputError(f"{key}: {from_user!r} is too long for a quantity (at most {MAX_QUANTITY_CHARS} "
-                         f"characters)")
+                         f"characters)", key=key)
     m = _QUANTITY.fullmatch(text.strip())
     if m is None or not (m.group(1) or m.group(2)):
         hint = ("; use a decimal point, without thousands separators" if "," in text
                 else "")
         raise InputError(f"{key}: cannot read {from_user!r} as a quantity: expected a number then a unit, "
-                         f"e.g. '60.5 kN'{hint}")
+                         f"e.g. '60.5 kN'{hint}", key=key)
 
 
 def _quantity(value: str, key: str):
@@ -105,13 +144,14 @@ def _quantity(value: str, key: str):
     try:
         return ureg.Quantity(text)
     except Exception as exc:  # pint raises several unrelated types for bad text
-        raise InputError(f"{key}: cannot read {_cut(value)!r} as a quantity ({exc.__class__.__name__})") from None
+        raise InputError(f"{key}: cannot read {shorten(value)!r} as a quantity ({exc.__class__.__name__})",
+                         key=key) from None
 
 
 _JSON_NAME = {list: "list", dict: "object", type(None): "null"}
 
 
-def _cut(text: str, limit: int = 40) -> str:
+def shorten(text: str, limit: int = 40) -> str:
     """User text cut for quoting in a message (a message must not echo kilobytes of input)."""
     return text if len(text) <= limit else text[:limit] + f"… ({len(text)} characters)"
 
@@ -123,41 +163,41 @@ def to_si(value, dimension: str, key: str) -> float:
     when the text is not a quantity, the unit has the wrong dimension, or the number is not finite.
     """
     if isinstance(value, bool):
-        raise InputError(f"{key}: expected a number or a quantity with units, got {value!r}")
+        raise InputError(f"{key}: expected a number or a quantity with units, got {value!r}", key=key)
     if isinstance(value, (int, float)):
         try:
             number = float(value)
         except OverflowError:  # an integer of hundreds of digits (a JSON case may hold one)
-            raise InputError(f"{key}: the number is too large ({len(str(abs(value)))} digits)") from None
+            raise InputError(f"{key}: the number is too large ({len(str(abs(value)))} digits)", key=key) from None
     elif isinstance(value, str):
         q = _quantity(value, key)
-        target = SI_UNIT[dimension]
+        target = UNITS[dimension][0]
         if isinstance(q, (int, float)):
             number = float(q)  # a bare number in a string ("75") is SI, like a plain number
         elif dimension == "dimensionless" and q.dimensionless and not q.unitless and not _is_ratio_unit(q):
             # pint calls angles dimensionless: "0.35 deg" as a friction factor would silently become 0.0061.
-            raise InputError(f"{key}: {value!r} is not a plain number (only %, permille or ppm as units)")
+            raise InputError(f"{key}: {value!r} is not a plain number (only %, permille or ppm as units)", key=key)
         elif dimension == "dimensionless" and q.dimensionless:
             number = float(q.to("").magnitude)  # "25 %" -> 0.25
         elif q.unitless:
             number = float(q.magnitude)
         elif dimension == "frequency" and any(u in str(q.units) for u in ("radian", "revolution", "turn", "rpm")):
             # pint turns 900 rpm into 94 Hz (rad/s); the oscillator's rate is in pulses per second.
-            raise InputError(f"{key}: give the frequency in Hz (pulses per second), not {value!r}")
+            raise InputError(f"{key}: give the frequency in Hz (pulses per second), not {value!r}", key=key)
         else:
             try:
                 number = float(q.to(target).magnitude)
             except pint.DimensionalityError:
                 if dimension == "dimensionless":
-                    raise InputError(f"{key}: {value!r} is not a plain number") from None
+                    raise InputError(f"{key}: {value!r} is not a plain number", key=key) from None
                 raise InputError(
                     f"{key}: {value!r} is not a {dimension.replace('_', ' ')} "
-                    f"(expected units like {SI_UNIT[dimension]})") from None
+                    f"(expected units like {target})", key=key) from None
     else:
         raise InputError(f"{key}: expected a number or a quantity with units, "
-                         f"got a JSON {_JSON_NAME.get(type(value), type(value).__name__)}")
+                         f"got a JSON {_JSON_NAME.get(type(value), type(value).__name__)}", key=key)
     if not math.isfinite(number):
-        raise InputError(f"{key}: {value!r} is not a finite number")
+        raise InputError(f"{key}: {value!r} is not a finite number", key=key)
     return number
 
 
@@ -167,14 +207,8 @@ def _is_ratio_unit(q) -> bool:
 
 
 def convert(value: float, dimension: str, unit: str) -> float:
-    """Convert an SI value of `dimension` to `unit` (for output)."""
-    if dimension == "diameter":
-        dimension = "length"
-    if dimension == "force_per_length":
-        return float(registry().Quantity(value, "N/m").to(unit).magnitude)
-    return float(registry().Quantity(value, SI_UNIT[dimension] or "dimensionless").to(unit).magnitude)
-
-
-def display_unit(dimension: str, system: str) -> str:
-    """The unit shown to the user for `dimension` in unit system 'si' or 'field'."""
-    return DISPLAY_UNIT[system].get(dimension, SI_UNIT.get(dimension, ""))
+    """An SI value of `dimension` (a key of UNITS) in `unit` (pint's spelling), for output."""
+    si = UNITS[dimension][0]
+    if unit == si:
+        return float(value)
+    return float(registry().Quantity(value, si or "dimensionless").to(unit).magnitude)

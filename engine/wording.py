@@ -2,20 +2,15 @@
 
 The placement recommendation (`study.recommend_placement`) returns SI numbers; the CLI and the dashboard
 both word them here, so `detf sweep --units field` and the dashboard in field units read the same text.
-Numbers are formatted for reading: no `-0.0`, no `± 0.00` (an error below the shown decimals gets one
-significant digit), no exponents.
+Units are the ones a driller reads (`engine.units.display`: m and kN, or ft and klbf). Numbers are formatted
+for reading: no `-0.0`, no `± 0.00` (an error below the shown decimals gets one significant digit), no
+exponents.
 """
 from __future__ import annotations
 
 import math
 
-from engine.units import convert
-
-# What a driller reads in a sentence: dimension -> system -> (unit shown, pint unit).
-TEXT_UNITS = {
-    "length": {"si": ("m", "m"), "field": ("ft", "ft")},
-    "force": {"si": ("kN", "kN"), "field": ("klbf", "klbf")},
-}
+from engine.units import convert, display
 
 
 def number(x: float, decimals: int = 2) -> str:
@@ -44,16 +39,16 @@ def err_text(e: float) -> str:
 
 
 def q(value_si: float, dim: str, system: str, decimals: int = 2) -> str:
-    """A value with its unit: q(47540, 'force', 'field') -> '10.69 klbf'."""
-    shown, pint_unit = TEXT_UNITS[dim][system]
-    return f"{number(convert(value_si, dim, pint_unit), decimals)} {shown}"
+    """A value with its unit: q(47540, 'force', 'field') -> '10.69 klbf' (a plain number has no unit)."""
+    unit = display(dim, system)
+    return f"{number(convert(value_si, dim, unit.unit), decimals)} {unit.label}".rstrip()
 
 
 def pm(value_si: float, err_si: float, dim: str, system: str) -> str:
     """'7.74 ± 0.003 klbf'."""
-    shown, pint_unit = TEXT_UNITS[dim][system]
-    return (f"{number(convert(value_si, dim, pint_unit))} ± {err_text(convert(err_si, dim, pint_unit))} "
-            f"{shown}")
+    unit = display(dim, system)
+    return (f"{number(convert(value_si, dim, unit.unit))} ± {err_text(convert(err_si, dim, unit.unit))} "
+            f"{unit.label}").rstrip()
 
 
 def recommendation(rec: dict, system: str = "si", series: str = "") -> tuple[str, str]:

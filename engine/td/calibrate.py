@@ -18,7 +18,7 @@ from engine.case import Case
 from engine.errors import InputError
 from engine.readers.hookloads import Measured
 from engine.limits import check_fit
-from engine.units import _cut
+from engine.units import shorten
 
 FITTABLE = ("friction_cased", "friction_open")
 JACOBIAN_STEP = 1e-4  # in friction factor: hookloads are smooth in μ, and ~1e-4 keeps RK4 noise (≪ 1 N) small
@@ -66,7 +66,7 @@ def calibrate(case: Case, measured: Measured, fit=("friction_open",)) -> Calibra
     fit = tuple(dict.fromkeys(fit))
     for name in fit:
         if name not in FITTABLE:
-            raise InputError(f"--fit: {_cut(name)!r} is not one of {', '.join(FITTABLE)}")
+            raise InputError(f"--fit: {shorten(name)!r} is not one of {', '.join(FITTABLE)}")
     if not fit:
         raise InputError("--fit: name at least one friction factor")
     # Its cost is known now (distinct depths x modes hookloads per model evaluation): refuse before any runs.

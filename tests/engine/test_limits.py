@@ -1,7 +1,7 @@
 """Hostile and careless input to the engine: each is refused quickly, with one message naming the problem.
 
-Issue 11. Times are bounds, not benchmarks: each is ~100x what the refusal takes on a quiet machine, so a
-loaded CI box passes, and each is far below what the unbounded code took (seconds to minutes).
+Times are bounds, not benchmarks: each is ~100x what the refusal takes on a quiet machine, so a loaded CI
+box passes, and each is far below what the unbounded code took (seconds to minutes).
 """
 from __future__ import annotations
 

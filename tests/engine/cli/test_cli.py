@@ -106,7 +106,7 @@ def test_save_case_writes_the_effective_case(tmp_path):
     assert json.loads(again.stdout)["hookload_N"] == pytest.approx(json.loads(r.stdout)["hookload_N"])
 
 
-# ------------------------------------------------------------------------------------------ issue 6
+# ---------------------------------------- a case without a tool, progress in a log, field-unit wording, catalogue tools
 def _case_without_tool(tmp_path):
     doc = json.loads(STUDY_CASE.read_text())
     doc.pop("oscillator")

@@ -1,4 +1,4 @@
-"""Fuzzing the `detf` command line as a hostile or careless user would (issue 11, item 6).
+"""Fuzzing the `detf` command line as a hostile or careless user would (a script or a server passes it what it got).
 
 Every outcome must be exit 0, or exit 2 with ONE line on stderr naming the problem: never exit 1 (an
 internal error), never a traceback, never a hang or a memory blow-up. Inputs: hostile values for --set

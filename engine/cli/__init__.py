@@ -1,0 +1,136 @@
+"""`detf` command line: simulate, sweep, map, uncertainty, td, broomstick and calibrate over a case file.
+
+Exit codes: 0 ok, 2 bad input (one line on stderr, no traceback), 1 internal error.
+Output is SI (N, m, s, m/s) unless --units field (klbf, ft, ft/h, lbf/ft).
+
+This module holds the parser and `main` (the exit codes). The rooms beside it: `inputs` (the case with --set,
+the output paths, the scheduler), `output` (values in the output units, key names, CSV), `console` (stderr:
+bounded lines, progress, what libraries said), and one module per group of commands: `simulate` (simulate,
+sweep), `studies` (map, uncertainty), `td` (td, broomstick, calibrate).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from engine.cli.console import library_messages, say
+from engine.cli.inputs import check_output_paths, check_scheduler
+from engine.cli.output import Output
+from engine.cli.simulate import cmd_simulate, cmd_sweep
+from engine.cli.studies import cmd_map, cmd_uncertainty
+from engine.cli.td import cmd_broomstick, cmd_calibrate, cmd_td
+from engine.errors import InputError
+
+COMMANDS = {"simulate": cmd_simulate, "sweep": cmd_sweep, "td": cmd_td, "broomstick": cmd_broomstick,
+            "calibrate": cmd_calibrate, "map": cmd_map, "uncertainty": cmd_uncertainty}
+
+
+def parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="detf", description="Hydraulic-oscillator placement by transient "
+                                "slide-drilling simulation (DETF = mean WOB with tool - without).")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def common(sp):
+        sp.add_argument("case", help="case file (JSON)")
+        sp.add_argument("--set", action="append", metavar="KEY=VALUE",
+                        help="change a case value, e.g. oscillator.frequency=18Hz (repeatable)")
+        sp.add_argument("--units", choices=("si", "field"), default="si", help="output units (default SI)")
+        sp.add_argument("--out", help="write the data as CSV to this file")
+        sp.add_argument("--save-case", metavar="PATH",
+                        help="also save the case as run (after --set) as a case file (JSON, SI, survey inline)")
+
+    s = sub.add_parser("simulate", help="WOB time series with and without the tool, and the DETF")
+    common(s)
+    s.add_argument("--no-tool", action="store_true", help="only the baseline run, without the oscillator")
+    s.add_argument("--gain-out", metavar="PATH",
+                   help="write where the gain comes from as CSV: friction released along the string (without minus "
+                        "with the tool, per length) and each part's sliding fraction")
+    w = sub.add_parser("sweep", help="DETF against one parameter (placement, frequency, ...)")
+    common(w)
+    w.add_argument("--param", required=True, help="dotted numeric key, e.g. oscillator.distance_from_bit")
+    w.add_argument("--values", required=True, help="START:STOP:STEP (inclusive) or v1,v2,... (units allowed)")
+    w.add_argument("--series", help="KEY=v1,v2: one curve per value of a second parameter")
+    w.add_argument("--workers", type=int, default=None,
+                   help="parallel batches of runs (default: the machine's cores)")
+    scheduler_help = ("where runs go: a dask scheduler address (tcp://HOST:PORT, or tls://HOST:PORT with the "
+                      "certificates in the dask config), 'local' (a dask cluster of this machine's cores) or "
+                      "'threads'; default $DETF_SCHEDULER, else this machine's threads. Connect only to a "
+                      "cluster you trust: a dask client runs what its cluster sends")
+    w.add_argument("--scheduler", help=scheduler_help)
+    m = sub.add_parser("map", help="DETF over a grid of two parameters (e.g. placement x frequency)")
+    common(m)
+    m.add_argument("--x", required=True, help="KEY=START:STOP:STEP (or KEY=v1,v2,...), e.g. "
+                                              "oscillator.distance_from_bit=75:450:25")
+    m.add_argument("--y", required=True, help="KEY=START:STOP:STEP, e.g. oscillator.frequency=10Hz:25Hz:5Hz")
+    m.add_argument("--scheduler", help=scheduler_help)
+    u = sub.add_parser("uncertainty", help="P10/P50/P90 of DETF over a Latin-hypercube sample of uncertain inputs")
+    common(u)
+    u.add_argument("--vary", action="append", required=True, metavar="KEY=LOW:HIGH",
+                   help="an uncertain input and its range (uniform), e.g. hole.friction_open=0.25:0.40 (repeatable)")
+    u.add_argument("--samples", type=int, default=32, help="Latin-hypercube samples (default 32)")
+    u.add_argument("--param", required=True, help="swept key, e.g. oscillator.distance_from_bit")
+    u.add_argument("--values", required=True, help="START:STOP:STEP (inclusive) or v1,v2,...")
+    u.add_argument("--seed", type=int, help="random seed (default: drawn, and reported in the output)")
+    u.add_argument("--scheduler", help=scheduler_help)
+    t = sub.add_parser("td", help="static soft-string torque & drag profile")
+    common(t)
+    t.add_argument("--mode", choices=("slackoff", "pickup", "rotating"), default="slackoff")
+    t.add_argument("--wob", help="bit force (default: the case's WOB for slack-off, 0 otherwise)")
+    b = sub.add_parser("broomstick", help="pickup/slack-off/rotating hookloads against bit depth per friction")
+    common(b)
+    b.add_argument("--friction", required=True, help="open-hole friction factors, e.g. 0.2,0.3,0.4 or 0.2:0.4:0.05")
+    b.add_argument("--step", default="100 m", help="bit-depth step (default 100 m; units allowed)")
+    b.add_argument("--from", dest="start", help="first bit depth (default: one step)")
+    c = sub.add_parser("calibrate", help="fit friction factors to measured hookloads (least squares)")
+    common(c)
+    c.add_argument("--measured", required=True, help="CSV/XLSX with bit depth, hookload and mode columns (units "
+                                                     "in the header)")
+    c.add_argument("--fit", default="friction_open", help="friction_open (default) or friction_cased,friction_open")
+    return p
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line on stderr (exit 2), like every other bad input."""
+
+    def error(self, message):
+        say(f"detf: error: {message} (see {self.prog} --help)")
+        raise SystemExit(2)
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    out = Output(args.units)
+    try:
+        check_output_paths(args)
+        check_scheduler(args)
+        with library_messages() as library_notes:
+            summary = COMMANDS[args.command](args, out)
+    except InputError as exc:  # one bounded line (`say`); what libraries said on the way is dropped with it
+        say(f"detf: error: {exc}")
+        return 2
+    except OSError as exc:  # writing --out: a disk full, a path that changed since the check
+        say(f"detf: error: {exc.strerror or exc.__class__.__name__}: {str(exc.filename)[:200]!r}")
+        return 2
+    except RecursionError:
+        say("detf: error: the input nests too deeply")
+        return 2
+    except MemoryError:
+        say("detf: error: out of memory (the input asks for more than this machine has)")
+        return 2
+    except KeyboardInterrupt:
+        say("detf: interrupted")
+        return 130
+    except Exception as exc:  # an internal error: say so plainly, exit 1
+        say(f"detf: internal error: {exc.__class__.__name__}: {exc}")
+        return 1
+    if library_notes:
+        summary["notes"] = list(dict.fromkeys(list(summary.get("notes", [])) + library_notes))
+    try:
+        text = json.dumps(summary, indent=2, default=float, allow_nan=False)
+    except ValueError:
+        say("detf: internal error: the results contain NaN or infinity")
+        return 1
+    sys.stdout.write(text)
+    print()
+    return 0
