@@ -67,6 +67,28 @@ def test_bad_values_are_refused_naming_the_key(doc, path, value, match):
         parse_case(set_in_document(doc, path, value))
 
 
+@pytest.mark.parametrize("path,value,key,row", [
+    ("hole.friction_open", 1.5, "hole.friction_open", None),
+    ("drilling.wob", "60 kg", "drilling.wob", None),
+    ("string.0.linear_mass", "35 kN", "string[0].linear_mass", 0),
+    ("string.0.od", "10 in", "string[0].od", 0),
+    ("numerics.sample_interval", "1 s", "numerics.duration", None),
+    ("survey.stations", [[0, 0, 0], [500, "x", 0]], "survey.stations", 1),
+])
+def test_a_refusal_carries_its_key_and_row(doc, path, value, key, row):
+    """The InputError says as fields what its message says in words: `key` as the message spells it, `row`
+    the 0-based list index (a component, a survey station; the message counts stations from 1). The
+    dashboard points at the input from these, never from the text."""
+    if path == "survey.stations":  # not a key --set reaches: the stations are replaced whole
+        doc = dict(doc, survey={"stations": value})
+    else:
+        doc = set_in_document(doc, path, value)
+    with pytest.raises(InputError) as refused:
+        parse_case(doc)
+    assert (refused.value.key, refused.value.row) == (key, row)
+    assert str(refused.value).startswith(key)
+
+
 def test_setting_joints_keeps_the_joint_length(study_case):
     """--set string.1.joints=250 changes the count and keeps the joint length (9.14 m): 2285 m of DP."""
     c = study_case.with_value("string.1.joints", 250)
@@ -162,7 +184,7 @@ def test_study_case_file_is_valid_json_with_contract_keys():
         d["oscillator"])
 
 
-# ------------------------------------------------------------------------------------------ issue 6
+# -------------------------------------------- what a case may hold or leave out: parts at gauge, no tool, a study block
 def test_at_gauge_parts_are_accepted_and_only_a_larger_od_is_refused(doc):
     """A bit or stabiliser with OD equal to the hole (215.9 mm in a 215.9 mm hole) is a normal BHA entry;
     1 mm more than the hole is refused naming the row (engine rows are 0-based)."""

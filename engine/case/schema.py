@@ -1,0 +1,187 @@
+"""The keys a case file may hold: for each its dimension, its default and its bounds, and how one value is
+checked against them.
+
+A section's keys are listed in the order the normalised document keeps them (and messages list them).
+Bounds are in SI and inclusive; they refuse what the model cannot run (a friction factor above 1, a hole
+of 5 cm), not what is unusual (the dashboard warns about that).
+"""
+from __future__ import annotations
+
+from engine.errors import InputError
+from engine.units import to_si
+from engine.well.string import STEEL_E, STEEL_RHO
+
+# Section -> key -> (dimension, default or REQUIRED, (low, high) bounds in SI, inclusive; None = open).
+# A dimension is a key of engine.units.UNITS, or "count", "bool", "text", "section" or "choice:a,b".
+REQUIRED = object()
+MAX_TEXT_CHARS = 200  # a name (case, component); longer text is refused, not cut
+FIXED_TRANSIENT = 10.0  # s discarded by a fixed-length run when numerics.transient is not given
+SCHEMA = {
+    "hole": {
+        "bit_diameter": ("length", REQUIRED, (0.05, 1.0)),
+        "casing_shoe": ("length", REQUIRED, (0.0, None)),
+        "friction_cased": ("dimensionless", REQUIRED, (0.0, 1.0)),
+        "friction_open": ("dimensionless", REQUIRED, (0.0, 1.0)),
+        "static_friction_ratio": ("dimensionless", 1.0, (1.0, 5.0)),
+    },
+    "mud": {
+        "density": ("density", REQUIRED, (700.0, 2600.0)),
+        "plastic_viscosity": ("viscosity", REQUIRED, (0.0, 0.5)),
+        "yield_point": ("pressure", REQUIRED, (0.0, 100.0)),
+        "flow_rate": ("flow_rate", REQUIRED, (0.0, 0.2)),
+    },
+    "oscillator": {
+        "distance_from_bit": ("length", REQUIRED, (0.0, None)),
+        # frequency, force_amplitude and shock_tool_stiffness: given, or from `hydraulics` / `catalogue`;
+        # the geometry: given, or from the catalogue tool, or the defaults in engine.well.hydraulics (reported).
+        "force_amplitude": ("force", None, (0.0, 1e6)),
+        "frequency": ("frequency", None, (0.1, 200.0)),
+        "shock_tool_stiffness": ("stiffness", None, (1e3, 1e11)),
+        "force_model": ("choice:pulser,pump_open", "pulser", None),
+        "length": ("length", None, (0.5, 30.0)),
+        "shock_tool_length": ("length", None, (0.1, 30.0)),
+        "od": ("length", None, (0.05, 0.5)),
+        "id": ("length", None, (0.0, 0.5)),
+        "linear_mass": ("linear_mass", None, (1.0, 2000.0)),
+        "youngs_modulus": ("pressure", STEEL_E, (1e9, 1e12)),
+        "catalogue": ("text", None, None),
+        "hydraulics": ("section", None, None),
+    },
+    "drilling": {
+        "wob": ("force", REQUIRED, (0.0, 2e6)),
+        "rop_ref": ("speed", REQUIRED, (1e-7, 0.1)),
+        "wob_ref": ("force", REQUIRED, (1.0, 2e6)),
+        "wob_threshold": ("force", REQUIRED, (0.0, 2e6)),
+    },
+    "numerics": {
+        # element_length None: from accuracy (engine.transient.model.default_element_length). duration given: a
+        # fixed run length (transient default FIXED_TRANSIENT); None: accuracy-controlled (engine.transient.runner),
+        # the run stops when its mean WOB's standard error is below tolerance / √2 (so the DETF's is below
+        # tolerance), between min_duration and max_duration, after a detected transient (transient given: at
+        # least that).
+        "element_length": ("length", None, (0.05, 100.0)),
+        "duration": ("time", None, (0.01, 3600.0)),
+        "transient": ("time", None, (0.0, 3600.0)),
+        "tolerance": ("force", 70.0, (1.0, 1e6)),
+        "min_duration": ("time", 10.0, (0.1, 3600.0)),
+        "max_duration": ("time", 120.0, (0.1, 3600.0)),
+        "sample_interval": ("time", 0.005, (1e-5, 1.0)),
+        "time_step_safety": ("dimensionless", 0.9, (0.05, 0.99)),
+        "blocks": ("count", 10, (2, 1000)),
+        "bit_model": ("choice:rock,fixed", "rock", None),
+        "contact_update": ("bool", False, None),
+        "damping": ("damping", None, (0.0, 1e6)),
+        # Mitchell's extra contact where the string is helically buckled (engine.td.buckling): an option, off
+        # unless set (docs/model.md, "Torque & drag checks", says what it adds).
+        "helical_contact": ("bool", False, None),
+    },
+    # How results are formed, not what is run (not part of the baseline key). Only detf_basis is settable
+    # with --set; the sweep set-up keys of the `study` block are read by `engine.case.study_block`.
+    "study": {"detf_basis": ("choice:static_wob,hookload", "static_wob", None)},
+}
+# oscillator.hydraulics: the tool's data-sheet reference point (engine/well/hydraulics.py gives the relations).
+SCHEMA_HYDRAULICS = {
+    "flow_rate_ref": ("flow_rate", None, (1e-4, 0.2)),
+    "frequency_ref": ("frequency", None, (0.1, 200.0)),
+    "pressure_drop_ref": ("pressure", None, (0.0, 1e8)),  # peak-to-peak pulse at the reference flow
+    "density_ref": ("density", None, (700.0, 2600.0)),
+    "pump_open_area": ("area", None, (0.0, 0.2)),
+    "flow_rate_min": ("flow_rate", None, (0.0, 0.2)),
+    "flow_rate_max": ("flow_rate", None, (0.0, 0.2)),
+    "mean_pressure_drop": ("pressure", None, (0.0, 1e8)),  # at the reference flow and density
+    "pump_open_force": ("bool", None, None),  # the mean pump-open force in the model (default on)
+}
+# One component of the string (a list item of `string`, from the bit up).
+COMPONENT_KEYS = {
+    "name": ("text", REQUIRED, None),
+    "kind": ("text", "pipe", None),
+    "od": ("length", REQUIRED, (0.01, 1.0)),
+    "id": ("length", REQUIRED, (0.0, 1.0)),
+    "length": ("length", None, (0.01, 20000.0)),
+    "joints": ("count", None, (1, 5000)),
+    "joint_length": ("length", None, (0.5, 20.0)),
+    "to_surface": ("bool", False, None),
+    "linear_mass": ("linear_mass", REQUIRED, (0.5, 2000.0)),
+    "youngs_modulus": ("pressure", STEEL_E, (1e9, 1e12)),
+    "density": ("density", STEEL_RHO, (1000.0, 20000.0)),
+    # The tool joint's OD, when given, sets the radial clearance for buckling (the body's OD otherwise).
+    "tool_joint_od": ("length", None, (0.01, 1.0)),
+}
+TOP_KEYS = {"name", "description", "survey", "bit_depth", "hole", "mud", "string", "oscillator", "drilling",
+            "numerics", "study"}
+BIT_DEPTH_BOUNDS = (1.0, 20000.0)  # m
+
+
+def shown(raw) -> str:
+    """repr of a user's value for a message, cut (a message must not echo kilobytes of input)."""
+    text = repr(raw) if not isinstance(raw, (list, dict)) else type(raw).__name__
+    return text if len(text) <= 60 else text[:60] + f"… ({len(text)} characters)"
+
+
+def check_value(raw, dimension: str, key: str, bounds, row: int | None = None):
+    """`raw` as the case keeps it: a number in SI (an int for a count), a bool, a text, a choice or a section
+    (a dict). Raises InputError naming `key` (and carrying `row`, for a list item) when it is of the wrong
+    kind, has the wrong unit or lies outside `bounds` (SI, inclusive)."""
+    if dimension == "text":
+        if not isinstance(raw, str) or not raw.strip():
+            raise InputError(f"{key}: expected a non-empty text", key=key, row=row)
+        if len(raw) > MAX_TEXT_CHARS:
+            raise InputError(f"{key}: {len(raw):,} characters; at most {MAX_TEXT_CHARS}", key=key, row=row)
+        return raw
+    if dimension == "bool":
+        if isinstance(raw, str) and raw.lower() in ("true", "false"):
+            return raw.lower() == "true"
+        if not isinstance(raw, bool):
+            raise InputError(f"{key}: expected true or false, got {shown(raw)}", key=key, row=row)
+        return raw
+    if dimension == "section":
+        if not isinstance(raw, dict):
+            raise InputError(f"{key}: expected an object", key=key, row=row)
+        return raw
+    if dimension.startswith("choice:"):
+        options = dimension.split(":", 1)[1].split(",")
+        if raw not in options:
+            raise InputError(f"{key}: {shown(raw)} is not one of {', '.join(options)}", key=key, row=row)
+        return raw
+    try:
+        number = to_si(raw, "dimensionless" if dimension == "count" else dimension, key)
+    except InputError as exc:
+        exc.row = row  # to_si names the key; the list item is known here
+        raise
+    if dimension == "count":
+        if number != int(number):
+            raise InputError(f"{key}: expected a whole number, got {shown(raw)}", key=key, row=row)
+        number = int(number)
+    lo, hi = bounds if bounds else (None, None)
+    if lo is not None and number < lo:
+        raise InputError(f"{key}: {shown(raw)} is below the allowed minimum {lo:g} (SI)", key=key, row=row)
+    if hi is not None and number > hi:
+        raise InputError(f"{key}: {shown(raw)} is above the allowed maximum {hi:g} (SI)", key=key, row=row)
+    return number
+
+
+def dimension_of(dotted_key: str) -> str:
+    """The schema's dimension of a dotted key ('drilling.wob', 'string.2.od', 'oscillator.hydraulics.x')."""
+    parts = dotted_key.split(".")
+    if parts[0] == "bit_depth":
+        return "length"
+    if parts[0] == "string":
+        return COMPONENT_KEYS[parts[-1]][0]
+    if parts[:2] == ["oscillator", "hydraulics"]:
+        return SCHEMA_HYDRAULICS[parts[-1]][0]
+    return SCHEMA[parts[0]][parts[-1]][0]
+
+
+def numeric_keys(case) -> list[str]:
+    """Dotted keys of `case` (a Case; only its document is read) that take a number (what `sweep --param`
+    accepts)."""
+    keys = ["bit_depth"]
+    for section, fields in SCHEMA.items():
+        keys += [f"{section}.{k}" for k, (dim, _, _) in fields.items()
+                 if not dim.startswith("choice") and dim not in ("bool", "text", "section")]
+    if "hydraulics" in case.document.get("oscillator", {}):
+        keys += [f"oscillator.hydraulics.{k}" for k, (dim, _, _) in SCHEMA_HYDRAULICS.items() if dim != "bool"]
+    for i, comp in enumerate(case.document["string"]):
+        keys += [f"string.{i}.{k}" for k in ("od", "id", "length", "linear_mass", "youngs_modulus", "joints")
+                 if k in comp or k in ("od", "id", "linear_mass")]
+    return keys
