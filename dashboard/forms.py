@@ -1,17 +1,18 @@
 """A form of case inputs in display units: the base of the oscillator, operation and trajectory views.
 
-A subclass declares one `param` parameter per case key with `quantity(key)` and lists them in FIELDS
-(parameter name -> case key). The form keeps its parameters in the display units of the session's unit
-system (labels follow a unit switch); an edit is converted to SI and applied through `Session.update`, and a
-refused edit shows the engine's message and snaps the widget back to the case's value.
+A subclass declares one `param` parameter per case key with `quantity(key)`; the form reads the case keys
+back from those parameters (`FIELDS`: parameter name -> case key), so each field is written once. The form
+keeps its parameters in the display units of the session's unit system (labels follow a unit switch); an edit
+is converted to SI and applied through `Session.update`, and a refused edit shows the engine's message and
+snaps the widget back to the case's value.
 
 The schema's bounds are `softbounds` only: a hard bound would make `param` swallow an out-of-range value
 before the engine sees it (the box would silently revert). The engine validates and explains instead.
 
-Numbers are typed in text boxes (`QuantityInput`): a plain number is in the display unit of the label, a
+Numbers are typed in text boxes (`TypedBox`): a plain number is in the display unit of the label, a
 quantity with a unit (``13.5 klbf``) is converted with `engine.units.to_si` and the converted value shown.
-Displayed values are rounded for reading (`fmt_number`); a unit switch only redraws the boxes, it never
-writes a value back to the case.
+Displayed values are rounded for reading (`dashboard.units.fmt_number`); a unit switch only redraws the boxes,
+it never writes a value back to the case.
 """
 from __future__ import annotations
 
@@ -23,13 +24,17 @@ import param
 from dashboard import units as U
 from dashboard.state import QUANTITIES, Session, schema_entry, value_of
 from engine.errors import InputError
-from engine.units import _cut
+from engine.units import shorten
+
+CASE_KEY = "case_key"  # where `quantity` notes a parameter's case key (the parameter's metadata)
 
 
 def quantity(key: str, **extra) -> param.Parameter:
-    """A parameter for case key `key`: label, doc and (SI-system) soft bounds from QUANTITIES and the schema."""
+    """A parameter for case key `key`: label, doc and (SI-system) soft bounds from QUANTITIES and the schema;
+    the key itself goes into the parameter's metadata, where `QuantityForm` finds it."""
     text, dim, doc = QUANTITIES[key]
     sdim, _, bounds = schema_entry(key)
+    extra = dict(extra, metadata={CASE_KEY: key})
     if dim == "choice":
         options = sdim.split(":", 1)[1].split(",")
         return param.Selector(default=options[0], objects=options, label=text, doc=doc, **extra)
@@ -47,36 +52,6 @@ def _display_bounds(bounds, dim, system):
     return tuple(None if b is None else U.to_display(float(b), dim, system) for b in bounds)
 
 
-def fmt_number(v, digits: int = 5) -> str:
-    """A number for an input box: exact if it has at most 6 significant digits (what a user typed), else
-    rounded to `digits` significant digits (659.448818898 -> 659.45); '' for None."""
-    if v is None:
-        return ""
-    v = float(v)
-    if not math.isfinite(v):
-        return ""
-    short = f"{v:.6g}"
-    if float(short) == v or abs(float(short) - v) <= 1e-9 * abs(v):
-        text = short
-    elif abs(v) >= 10 ** digits:
-        text = f"{v:.0f}"
-    else:
-        text = f"{v:.{digits}g}"
-    if "e" in text:  # 1e+06 -> 1000000, 1e-05 stays
-        mant, exp = text.split("e")
-        if int(exp) >= 0:
-            text = f"{v:.0f}"
-    return text
-
-
-def sig(v: float, digits: int = 2) -> str:
-    """`digits` significant digits (for error bars: 0.0031 -> '0.0031', 12.3 -> '12')."""
-    if v == 0 or not math.isfinite(v):
-        return f"{v:g}"
-    decimals = max(0, digits - 1 - int(math.floor(math.log10(abs(v)))))
-    return f"{v:.{decimals}f}"
-
-
 def parse_quantity(text: str, dim: str, system: str, key: str):
     """Text of a number box -> (display value or None, note). A bare number is in display units; a number
     with a unit is converted (note says how it was read). Raises InputError with a message for the user."""
@@ -91,22 +66,23 @@ def parse_quantity(text: str, dim: str, system: str, key: str):
         # float() also reads 'nan', 'Infinity' and '1e309' (which overflows to inf): none is a value a case can
         # take, and passed on they read as a blank box ("missing required key", or an optional input cleared).
         if not math.isfinite(number):
-            raise InputError(f"{key}: {_cut(raw)!r} is not a finite number; type a number such as 12.5")
+            raise InputError(f"{key}: {shorten(raw)!r} is not a finite number; type a number such as 12.5",
+                             key=key)
         return number, ""
     if dim in ("dimensionless", "count", "dls", "angle", "torque"):
-        raise InputError(f"{key}: cannot read {raw[:60]!r} as a number")
+        raise InputError(f"{key}: cannot read {raw[:60]!r} as a number", key=key)
     from engine.case import dimension_of
     from engine.units import to_si
 
     try:
         engine_dim = dimension_of(key)
-    except Exception:  # a key outside the schema (bit_depth): use the display dimension's engine dimension
-        engine_dim = U.DISPLAY[dim][0]
+    except (KeyError, IndexError):  # a key outside the schema: the display dimension has an SI unit too
+        engine_dim = dim
     if engine_dim == "dimensionless" or not any(ch.isalpha() or ch in "°%" for ch in raw):
-        raise InputError(f"{key}: cannot read {raw[:60]!r} as a number")
+        raise InputError(f"{key}: cannot read {raw[:60]!r} as a number", key=key)
     si = to_si(raw, engine_dim, key)  # raises InputError (wrong dimension, bad text)
     shown = U.to_display(si, dim, system)
-    return shown, f"read {raw!r} as {fmt_number(shown)} {U.label(dim, system)}".rstrip()
+    return shown, f"read {raw!r} as {U.fmt_number(shown)} {U.label(dim, system)}".rstrip()
 
 
 # Runs once in each page (a Bokeh 'document_ready' callback, `install_typing_guard`). The server answers an edit
@@ -191,9 +167,16 @@ class TypedBox(pn.widgets.TextInput):
 
 
 class QuantityForm(pn.viewable.Viewer):
-    """Base: parameters mirror case keys in display units. Subclasses set FIELDS and __panel__."""
+    """Base: parameters mirror case keys in display units. Subclasses declare them with `quantity(key)` and
+    set __panel__."""
 
-    FIELDS: dict[str, str] = {}
+    FIELDS: dict[str, str] = {}  # parameter name -> case key, read from the subclass's `quantity` parameters
+
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        declared = {name: p.metadata[CASE_KEY] for name, p in vars(cls).items()
+                    if isinstance(p, param.Parameter) and p.metadata and CASE_KEY in p.metadata}
+        cls.FIELDS = {**cls.FIELDS, **declared}
 
     def __init__(self, session: Session, **params):
         super().__init__(**params)
@@ -249,9 +232,9 @@ class QuantityForm(pn.viewable.Viewer):
                   for b in bounds)
         u = "" if dim == "count" else U.label(dim, system)
         if lo is not None and hi is not None:
-            return f". Allowed: {fmt_number(lo)} to {fmt_number(hi)} {u}".rstrip() + "."
+            return f". Allowed: {U.fmt_number(lo)} to {U.fmt_number(hi)} {u}".rstrip() + "."
         if lo is not None:
-            return f". Allowed: at least {fmt_number(lo)} {u}".rstrip() + "."
+            return f". Allowed: at least {U.fmt_number(lo)} {u}".rstrip() + "."
         return ""
 
     def _on_edit(self, *events) -> None:
@@ -280,15 +263,24 @@ class QuantityForm(pn.viewable.Viewer):
             self._last_ok = self.session.update(changes)
         if not self._last_ok:
             alert = self.session.alert
-            if len(events) == 1 and ("below the allowed" in alert or "above the allowed" in alert):
+            if len(events) == 1 and self._out_of_range(events[0].name, changes):
                 alert += self._range_text(events[0].name)
             self.session.notify("danger", alert + " The box shows the previous value again.")
             self._pull()
 
+    def _out_of_range(self, name: str, changes: dict) -> bool:
+        """True if the refused edit of `name` was refused for its own value, outside the schema's bounds."""
+        key, refused = self.FIELDS[name], self.session.refused
+        if refused is None or refused.key != key or changes.get(key) is None:
+            return False
+        lo, hi = schema_entry(key)[2] or (None, None)
+        value = changes[key]
+        return lo is not None and value < lo or hi is not None and value > hi
+
     # ------------------------------------------------------------------ text boxes
     def _show(self, name: str) -> None:
         value = getattr(self, name)
-        text = "" if value is None else (str(int(value)) if self._dimension(name) == "count" else fmt_number(value))
+        text = "" if value is None else (str(int(value)) if self._dimension(name) == "count" else U.fmt_number(value))
         for box in self._boxes.get(name, []):
             box._detf_shown = text
             box.value = text
@@ -303,10 +295,10 @@ class QuantityForm(pn.viewable.Viewer):
             value, note = parse_quantity(text, dim, system, key)
             if dim == "count" and value is not None:
                 if value != int(value):
-                    raise InputError(f"{key}: {text.strip()!r} is not a whole number")
+                    raise InputError(f"{key}: {text.strip()!r} is not a whole number", key=key)
                 value = int(value)
             if value is None and key != "numerics.damping":
-                raise InputError(f"{key}: a value is needed")
+                raise InputError(f"{key}: a value is needed", key=key)
         except InputError as exc:
             self.session.notify("danger", f"Not applied: {exc}. {label} kept at the previous value.")
             self._show(name)

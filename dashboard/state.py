@@ -2,7 +2,8 @@
 
 No widgets here (a test drives it directly). Every input in the app edits the case through
 `Session.update`, which validates the new case with the engine (and lays out the string) before accepting
-it: a bad value leaves the previous case in place and sets `alert` to the engine's message.
+it: a bad value leaves the previous case in place, sets `alert` to the engine's message and keeps the
+engine's InputError in `refused` (its `key` says which input it was about).
 Values are SI, as in the engine; the views convert to display units (`dashboard.units`).
 """
 from __future__ import annotations
@@ -16,8 +17,9 @@ from pathlib import Path
 import numpy as np
 import param
 
+from dashboard import units as U
 from engine import study
-from engine.case import SCHEMA, Case, canonical_json, load_case, parse_case, parse_study
+from engine.case import BIT_DEPTH_BOUNDS, SCHEMA, Case, canonical_json, load_case, parse_case, parse_study
 from engine.errors import InputError
 from engine.wording import number
 
@@ -26,7 +28,7 @@ STUDY_CASE = REPO / "data" / "cases" / "study.json"
 EXTENSION_WARNING_M = 100.0  # bit this far below the last survey station: a yellow warning, not a success
 EXTENSION_OFFER_M = 1.0  # bit this far below the last station: the station is offered as the bit depth
 
-# Case key -> (label, display dimension, doc). The dimension names a `dashboard.units.DISPLAY` entry, or
+# Case key -> (label, display dimension, doc). The dimension is a key of `engine.units.UNITS`, or
 # "choice" / "bool" for non-numeric keys. This is the single list of user inputs the views and the report use.
 QUANTITIES = {
     "bit_depth": ("Bit depth (MD)", "length", "Measured depth of the bit; the string is laid out up from here."),
@@ -157,7 +159,7 @@ def study_case_name() -> str:
 def schema_entry(key: str):
     """(dimension, default, bounds) of a case key in the engine's schema."""
     if key == "bit_depth":
-        return "length", None, (1.0, 20000.0)
+        return "length", None, BIT_DEPTH_BOUNDS
     section, name = key.split(".")
     return SCHEMA[section][name]
 
@@ -209,6 +211,9 @@ class Session(param.Parameterized):
         # background(compute, apply): run compute() off the event loop, then apply(result) on it. Set by the
         # app when it is served; None (tests, notebooks): everything is computed at once.
         self.background = None
+        # The engine's refusal of the last edit (update, set_string), None if it was accepted: its `key` and `row`
+        # say which input, so a view points at it without reading the message.
+        self.refused: InputError | None = None
         self.survey_source = "study case (reconstructed profile)"
         self.survey_notes = [n for n in case.notes if "survey" in n or "column" in n or "MD unit" in n]
         self.param.update(suggested_bit_depth=self._suggestion(case), **self._derive(case))
@@ -265,8 +270,10 @@ class Session(param.Parameterized):
             case = self.case.with_values(changes)
             self._accept(case)
         except InputError as exc:
+            self.refused = exc
             self.notify("danger", f"Not applied: {exc}")
             return False
+        self.refused = None
         self.alert = ""
         self._warn_placement()
         self._warn_plausible(changes)
@@ -274,9 +281,6 @@ class Session(param.Parameterized):
 
     def _warn_plausible(self, changes: dict) -> None:
         """A yellow note for an accepted value outside what a driller expects (PLAUSIBLE), in display units."""
-        from dashboard import units as U
-        from dashboard.forms import fmt_number
-
         for key in changes:
             if key not in PLAUSIBLE:
                 continue
@@ -286,13 +290,12 @@ class Session(param.Parameterized):
                 continue
             text, dim, _ = QUANTITIES[key]
             u = U.label(dim, self.units)
-            shown = lambda x: f"{fmt_number(U.to_display(x, dim, self.units), 4)} {u}".strip()  # noqa: E731
+            shown = lambda x: f"{U.fmt_number(U.to_display(x, dim, self.units), 4)} {u}".strip()  # noqa: E731
             self.notify("warning", f"{text} {shown(v)} is outside the usual {shown(lo)} to {shown(hi)}: accepted, "
                                    "but check the value (a typical range, not a limit of the model).")
 
     def _warn_placement(self) -> None:
         """A yellow note when the tool sits inside the MWD limit (accepted, but advised against)."""
-        from dashboard import units as U
         from engine.study import MIN_DISTANCE_FROM_BIT
 
         d = self.case.oscillator.distance_from_bit
@@ -308,10 +311,12 @@ class Session(param.Parameterized):
         return self._set_document(doc, "String")
 
     def _set_document(self, doc: dict, what: str, base_dir=None) -> bool:
+        self.refused = None
         try:
             case = parse_case(doc, base_dir=base_dir)
             self._accept(case)
         except InputError as exc:
+            self.refused = exc
             self.notify("danger", f"{what} not applied: {exc}")
             return False
         except (RecursionError, ValueError, TypeError, OverflowError) as exc:  # a hostile document
@@ -337,8 +342,6 @@ class Session(param.Parameterized):
         except InputError as exc:
             self.notify("danger", f"Survey {filename!r} refused, previous trajectory kept: {exc}")
             return False
-        from dashboard import units as U
-
         self.survey_source = filename
         self.survey_notes = list(table.notes)
         renamed = self._name_after(filename)
@@ -351,11 +354,12 @@ class Session(param.Parameterized):
                 + (f" Case named {self.case.name!r} (type the well's name on this tab)." if renamed else ""))
         if extension > EXTENSION_OFFER_M:
             kind = "warning" if extension > EXTENSION_WARNING_M else "info"
+            below = number(U.to_display(extension, 'length', self.units), 0 if extension >= 10 else 1)
             self.notify(kind, text + f" The bit (MD {U.to_display(self.case.bit_depth, 'length', self.units):,.1f} "
-                                     f"{lu}) is {number(U.to_display(extension, 'length', self.units), 0 if extension >= 10 else 1)} {lu} below the "
-                                     "last station: the trajectory is extended that far along the last station's "
-                                     "inclination and azimuth (a straight line, no survey there). Use the last "
-                                     "station as the bit depth, or type the bit depth.")
+                                     f"{lu}) is {below} {lu} below the last station: the trajectory is extended "
+                                     "that far along the last station's inclination and azimuth (a straight line, "
+                                     "no survey there). Use the last station as the bit depth, or type the bit "
+                                     "depth.")
             return True
         self.notify("success", text + "".join(f" {n}." for n in traj_notes))
         return True
