@@ -12,7 +12,7 @@ import panel as pn
 import param
 
 from dashboard import units as U
-from dashboard.forms import fmt_number
+from dashboard.units import fmt_number
 from dashboard.state import QUANTITIES, SWEEPABLE
 
 

@@ -32,17 +32,6 @@ class OperationView(QuantityForm):
     contact_update = quantity("numerics.contact_update")
     damping = quantity("numerics.damping")
 
-    FIELDS = {"bit_diameter": "hole.bit_diameter", "casing_shoe": "hole.casing_shoe",
-              "friction_cased": "hole.friction_cased", "friction_open": "hole.friction_open",
-              "mud_density": "mud.density", "plastic_viscosity": "mud.plastic_viscosity",
-              "yield_point": "mud.yield_point", "flow_rate": "mud.flow_rate", "wob": "drilling.wob",
-              "rop_ref": "drilling.rop_ref", "wob_ref": "drilling.wob_ref", "wob_threshold": "drilling.wob_threshold",
-              "element_length": "numerics.element_length", "duration": "numerics.duration",
-              "transient": "numerics.transient", "sample_interval": "numerics.sample_interval",
-              "time_step_safety": "numerics.time_step_safety", "blocks": "numerics.blocks",
-              "bit_model": "numerics.bit_model", "contact_update": "numerics.contact_update",
-              "damping": "numerics.damping"}
-
     def __panel__(self):
         w = self.widget
         half = dict(sizing_mode="stretch_width", min_width=140)

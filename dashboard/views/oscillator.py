@@ -36,11 +36,6 @@ class OscillatorView(QuantityForm):
     linear_mass = quantity("oscillator.linear_mass")
     modulus = quantity("oscillator.youngs_modulus")
 
-    FIELDS = {"distance": "oscillator.distance_from_bit", "force": "oscillator.force_amplitude",
-              "frequency": "oscillator.frequency", "stiffness": "oscillator.shock_tool_stiffness",
-              "force_model": "oscillator.force_model", "length": "oscillator.length", "od": "oscillator.od",
-              "id": "oscillator.id", "linear_mass": "oscillator.linear_mass", "modulus": "oscillator.youngs_modulus"}
-
     def __init__(self, session, **params):
         super().__init__(session, **params)
         self._info = Text(self._wave_text(), margin=(0, 10))

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import copy
 import math
-import re
 
 import holoviews as hv
 import pandas as pd
@@ -35,7 +34,7 @@ _DIMS = {"od": "diameter", "id": "diameter", "joint_length": "length", "length":
 
 def _shown(value) -> str:
     """A cell value as the user typed it ('2.5', 'abc'), never its Python repr (np.float64(2.5))."""
-    from dashboard.forms import fmt_number
+    from dashboard.units import fmt_number
 
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return fmt_number(value) if math.isfinite(float(value)) else str(value)
@@ -47,17 +46,18 @@ def _row_name(i: int) -> str:
     return f"row {i + 1}" + (" (at the bit)" if i == 0 else "")
 
 
-def row_wording(message: str, system: str = "si") -> str:
-    """'string[0].length: ...' -> 'row 1 (at the bit), Length (m): ...' (the table's 1-based rows and titles)."""
-    cols = _columns(system)
-
-    def sub(m):
-        i, key = int(m.group(1)), m.group(2)
-        name = _row_name(i)
-        if key:
-            name += f", {cols.get(key, key.replace('_', ' '))}"
-        return name
-    return re.sub(r"string\[(\d+)\](?:\.(\w+))?", sub, message)
+def row_wording(message: str, error, system: str = "si") -> str:
+    """`message` with the string entry that `error` (the engine's InputError) is about worded as the table shows
+    it: its key 'string[0].length' (row 0) becomes 'row 1 (at the bit), Length (m)', the table's 1-based row and
+    column title. Unchanged when the error is about no row of the string."""
+    key = getattr(error, "key", None) or ""
+    if getattr(error, "row", None) is None or not key.startswith("string["):
+        return message
+    name = _row_name(error.row)
+    field = key.partition("].")[2]
+    if field:
+        name += f", {_columns(system).get(field, field.replace('_', ' '))}"
+    return message.replace(key, name)
 
 
 class StringView(pn.viewable.Viewer):
@@ -191,9 +191,10 @@ class StringView(pn.viewable.Viewer):
 
     def _set_string(self, records) -> bool:
         """Session.set_string, with the engine's 0-based 'string[0].length' worded as the table's rows."""
-        ok = self.session.set_string(records)
+        s = self.session
+        ok = s.set_string(records)
         if not ok:
-            self.session.notify("danger", row_wording(self.session.alert, self.session.units))
+            s.notify("danger", row_wording(s.alert, s.refused, s.units))
         return ok
 
     def _insert_clicked(self):

@@ -26,8 +26,6 @@ class TrajectoryView(QuantityForm):
     vs_azimuth = param.Number(default=None, allow_None=True, softbounds=(0, 360),
                               label="Vertical-section azimuth (°)", doc="Blank: towards the bit.")
 
-    FIELDS = {"bit_depth": "bit_depth"}
-
     def __init__(self, session, **params):
         super().__init__(session, **params)
         self.upload_box = pn.Column(sizing_mode="stretch_width", margin=0)

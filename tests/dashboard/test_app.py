@@ -29,6 +29,7 @@ from dashboard.runs.jobs import Job, detf_job, sweeps_job
 from dashboard.app import App
 from engine.case import parse_case
 from engine.readers.tables import MAX_SURVEY_BYTES
+from engine.units import SYSTEMS, UNITS
 
 SURVEYS = DATA / "surveys"
 DASH_DATA = DATA / "dashboard"
@@ -97,8 +98,8 @@ def test_unit_switch_converts_the_display_and_keeps_the_case_si(app):
 
 def test_display_factors_round_trip():
     """Every display unit converts to SI and back exactly (to 1e-12), and the known factors hold."""
-    for dim in U.DISPLAY:
-        for system in U.SYSTEMS:
+    for dim in UNITS:
+        for system in SYSTEMS:
             assert U.from_display(U.to_display(123.456, dim, system), dim, system) == pytest.approx(123.456, rel=1e-10)
     assert U.factor("length", "field") == pytest.approx(1 / 0.3048)
     assert U.factor("density", "field") == pytest.approx(1 / 119.826, rel=1e-4)  # ppg
@@ -563,9 +564,12 @@ def test_string_errors_use_table_rows_and_joints_must_be_whole(app):
     """Engine messages 'string[0].od' read 'row 1 (at the bit), OD (mm)'; 2.5 joints is refused with a
     message (not truncated to 2); Insert with no row selected asks for a selection and changes nothing."""
     from dashboard.views.string import row_wording
+    from engine.errors import InputError
 
-    assert row_wording("string[0].od: 300 mm does not fit", "si").startswith("row 1 (at the bit), OD (mm)")
-    assert row_wording("string[2].length: bad").startswith("row 3, Length (m)")
+    od = InputError("string[0].od: 300 mm does not fit", key="string[0].od", row=0)
+    assert row_wording(str(od), od, "si").startswith("row 1 (at the bit), OD (mm)")
+    length = InputError("string[2].length: bad", key="string[2].length", row=2)
+    assert row_wording(str(length), length).startswith("row 3, Length (m)")
     view = app.string
     key = app.session.case.key
     view._on_edit(SimpleNamespace(column="Joints", row=1, value=np.float64(2.5), old=246))
