@@ -7,7 +7,8 @@ or NAME/); a name with a dot (components.json) is a file there.
 
 The checks: every listed directory and name exists; every package under engine/ and dashboard/ (a directory
 with an __init__.py) has an entry; every module of such a package is named in its entry. Then the manual:
-its links stay inside the repository and resolve, and the repository paths it quotes exist.
+its links stay inside the repository and resolve, and the repository paths it quotes exist (outside
+the changelog: a history names files as they were).
 Each check returns its problems as sentences, so a failure says what to fix; the last test feeds the checks a
 doctored map and tree to show they can fail.
 """
@@ -161,8 +162,10 @@ def test_the_manual_links_only_inside_the_repository():
 
 
 def test_paths_quoted_in_the_manual_exist():
-    """Every `engine/...`, `tests/...` (and the like) path quoted in the manual's prose exists."""
-    assert stale_paths(manual_files(REPO), REPO) == []
+    """Every `engine/...`, `tests/...` (and the like) path quoted in the manual's prose exists. The changelog
+    is left out: a history names files as they were."""
+    current = [file for file in manual_files(REPO) if file.name != "CHANGELOG.md"]
+    assert stale_paths(current, REPO) == []
 
 
 def test_the_checks_can_fail(tmp_path):
