@@ -1,5 +1,5 @@
 """The same design map on 1, 2 and 4 local dask worker processes: wall time, speed-up, per-run time and the
-per-task overhead, to project the cost of thousands of runs on N machines (README, "Running on a cluster").
+per-task overhead, to project the cost of thousands of runs on N machines (docs/cluster.md).
 
     python benchmarks/bench_dask.py [--workers 1,2,4] [--duration 20] [--frequencies 12,15,18,21]
 

@@ -1,4 +1,4 @@
-"""Mesh and time-step convergence of DETF on the study case (the table quoted in the README).
+"""Mesh and time-step convergence of DETF on the study case (the table quoted in docs/benchmarks.md).
 
     python benchmarks/convergence.py [--duration 30]
 

@@ -144,7 +144,7 @@ def check_survey_stations(count: int, where: str) -> None:
 # anything ran. A study's runs are counted, and its node-steps estimated from one representative run, before
 # any case of it is built. MAX_STUDY_NODE_STEPS is about 1.4 core-hours of the batched kernel (~1 ns per
 # node-step on this project's 2-core test machine; minutes on a cluster): ~12 000 runs of the study case at its
-# longest (120 s: 2.1e8 node-steps each, with its baseline). It admits the README's cluster example (256
+# longest (120 s: 2.1e8 node-steps each, with its baseline). It admits docs/cluster.md's example (256
 # samples x 16 placements: 4 368 runs, 1.8e12) and refuses the probe's study by its count, and 100 samples x 16
 # placements at 1 500 s (8.4e12) by its work. The default dashboard study (16 x 8) needs ~6e10. The figures are
 # this project's choices, not sourced.

@@ -22,7 +22,8 @@ from engine.td.softstring import G, TorqueDrag
 from engine.well.string import Oscillator, Segment, profile_arrays
 
 POINTS_PER_WAVELENGTH = 20  # below this the mesh would distort the wave at the tool's frequency
-# The default mesh, chosen by the accuracy it gives (README "Mesh and run length"; tests/engine/study/test_accuracy.py):
+# The default mesh, chosen by the accuracy it gives (docs/model.md, "Run length, mesh and accuracy";
+# tests/engine/study/test_accuracy.py):
 # at least ACCURATE_POINTS_PER_WAVELENGTH elements per wavelength at the tool's frequency, and no longer than
 # the tool's own elements (pulser body, shock tool: each one element). Longer pipe elements would not buy a
 # larger time step — Δt is set by the tool's short stiff elements — and cost accuracy (8 m: +0.8 % DETF on

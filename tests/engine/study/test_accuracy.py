@@ -1,6 +1,6 @@
 """Default numerics against the converged answer (the accuracy the default mesh and run length promise), slow.
 
-Converged = element 1 m, 120 s fixed duration averaged after 10 s (README: the mesh is converged to < 0.1 %
+Converged = element 1 m, 120 s fixed duration averaged after 10 s (docs/benchmarks.md: the mesh is converged to < 0.1 %
 below 4 m, and 110 s of averaging pins the mean to ~0.01 kN). The default numerics (element length from the
 wavelength and the tool, accuracy-controlled run length) must put every DETF within 1 % or 0.3 kN of it
 (whichever is larger) — on the study's placement sweep (75–450 m every 25 m at 26 kN, 18 Hz), at the

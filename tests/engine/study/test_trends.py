@@ -2,7 +2,7 @@
 
 Runs of 30 s averaged after 10 s (DETF block errors ~0.03 kN). Sweeps use both cores. Where our model
 departs from the study's words, the test states what the model shows and the docstring says how it
-differs (see README, "Physics notes").
+differs (see docs/model.md, "Physics notes").
 """
 import numpy as np
 import pytest
@@ -14,7 +14,7 @@ from conftest import short
 
 @pytest.fixture(scope="module")
 def case(study_case):
-    # 2 m elements: the mesh these trends (and the README's physics notes) were established on. The default
+    # 2 m elements: the mesh these trends (and the physics notes in docs/model.md) were established on. The default
     # mesh is now chosen per frequency (λ/80); on it the 4e7 N/m frequency curve is flat within ~60 N over
     # 18–25 Hz and its argmax flips between 18 and 25 Hz on a 5 N difference (below the ~30 N sampling error).
     return short(study_case, duration=30.0, transient=10.0, **{"numerics.element_length": 2.0})
@@ -44,7 +44,7 @@ def test_1_detf_rises_with_open_hole_friction_then_levels_off(case):
 def test_2_detf_rises_quickly_then_slowly_with_force(case):
     """Trend 2: force 5–40 kN. DETF increases with force throughout, and the slope falls as force grows beyond
     10 kN (each later slope below the one before, the last below 70 % of the steepest). Below ~5 kN the
-    model shows a threshold — too little force to break the wall friction near the tool — see README."""
+    model shows a threshold — too little force to break the wall friction near the tool — see docs/model.md."""
     forces = [5e3, 10e3, 20e3, 30e3, 40e3]
     f, d = curve(study.sweep(case, "oscillator.force_amplitude", forces))
     slopes = np.diff(d) / np.diff(f)
@@ -72,7 +72,7 @@ def test_3_detf_falls_almost_linearly_with_rop(case, placement_case):
 def test_4_critical_shock_tool_stiffness(case):
     """Trend 4: stiffness 2.5e6–1e8 N/m. DETF rises sharply up to a critical stiffness between 0.5e7 and 3e7
     N/m; beyond 2e7 it changes by less than half of that rise. (The study says "little beyond"; our model
-    declines gently past its maximum, ~10 % by 1e8 — README.)"""
+    declines gently past its maximum, ~10 % by 1e8 — docs/model.md.)"""
     ks = [2.5e6, 5e6, 1e7, 2e7, 4e7, 1e8]
     k, d = curve(study.sweep(case, "oscillator.shock_tool_stiffness", ks))
     critical = k[np.argmax(d)]
@@ -85,7 +85,7 @@ def test_4_critical_shock_tool_stiffness(case):
 def test_5_optimal_frequency_and_stiffness_shifts_it(case):
     """Trend 5: frequency 8–30 Hz for 2e7 and 4e7 N/m. With 2e7 N/m there is an interior optimum, DETF
     declining above it; the optimum lies at 15–25 Hz (the study: 15–20 Hz; ours sits just below the
-    pulser-on-shock-spring resonance, which depends on the unpublished tool mass — README); the stiffer tool
+    pulser-on-shock-spring resonance, which depends on the unpublished tool mass — docs/model.md); the stiffer tool
     moves the optimum to a higher frequency."""
     freqs = [8.0, 10.0, 12.0, 15.0, 18.0, 20.0, 22.0, 25.0, 30.0]
     res = study.sweep(case, "oscillator.frequency", freqs, series=("oscillator.shock_tool_stiffness", [2e7, 4e7]))
@@ -102,7 +102,7 @@ def test_6_placement_pattern(placement_case):
     """Trend 6: placement 40–450 m every 10 m (26 kN, 18 Hz). A local maximum near the bit (50–110 m), a
     minimum at 110–160 m at least 25 % below it, and a steady plateau over 250–350 m (range within 5 % of its
     mean) at least 30 % above the minimum. With a 4e7 N/m shock tool, 155 m beats 128 m (the study's example).
-    (The study's plateau is higher than its near-bit peak; ours is ~8 % lower — README.)"""
+    (The study's plateau is higher than its near-bit peak; ours is ~8 % lower — docs/model.md.)"""
     distances = list(np.arange(40.0, 451.0, 10.0)) + [128.0, 155.0]
     res = study.sweep(placement_case, "oscillator.distance_from_bit", sorted(distances),
                       series=("oscillator.shock_tool_stiffness", [2e7, 4e7]))

@@ -127,7 +127,7 @@ def detf_cli(*args):
 
 
 def test_cli_map_and_uncertainty(tmp_path):
-    """The README's `detf map` and `detf uncertainty` (shortened runs) exit 0: the map's CSV has a row per
+    """docs/cli.md's `detf map` and `detf uncertainty` (shortened runs) exit 0: the map's CSV has a row per
     cell with DETF and its error and the JSON the best cell and robust region; the uncertainty JSON has the
     seed, ordered P10/P50/P90 per placement and a recommendation ≥ 75 m; --seed repeats it exactly."""
     quick = [a for k, v in QUICK.items() for a in ("--set", f"{k}={v}")]

@@ -18,7 +18,7 @@ def test_study_case_buckles_in_the_vertical_above_the_kick_off(study_case):
     """The study's slack-off at 60 kN puts the 5" DP between the HWDP and the KOP (2450 m) in up to 275 kN of
     compression in the vertical hole, where its helical load is only ≈ 26 kN (Wu & Juvkam-Wold): helically
     buckled from ≈ 1773 m to the KOP. The build, turn and lateral (sinusoidal load ≈ 179 kN in the lateral,
-    compression ≤ 161 kN there) stay below the helical load. The README quotes these figures."""
+    compression ≤ 161 kN there) stay below the helical load. docs/model.md quotes these figures."""
     td = study.torque_drag(study_case, "slackoff")
     helical = [(a, b) for a, b, name in td.intervals if name == "helical"]
     assert len(helical) == 1
