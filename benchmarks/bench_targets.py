@@ -1,4 +1,5 @@
-"""The three target figures of issue 7, measured in one process (benchmarks, not timed tests).
+"""The three speed targets (a dashboard Run; the default sweep against the fixed fine one; the runner against
+the kept reference sweep path), measured in one process (benchmarks, not timed tests).
 
     python benchmarks/bench_targets.py [--workers N]
 

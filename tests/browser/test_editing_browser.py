@@ -1,4 +1,4 @@
-"""Issue 6, responsive editing, in a real browser: a quick second edit is never overwritten by the first's
+"""Responsive editing in a real browser: a quick second edit is never overwritten by the first's
 late write-back.
 
 No clock is asserted here (the machine's load moves round trips; `benchmarks/bench_dashboard.py` prints

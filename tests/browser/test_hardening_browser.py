@@ -1,4 +1,4 @@
-"""The served dashboard against hostile users, in real Chromium (issue 11).
+"""The served dashboard against hostile users, in real Chromium.
 
 Stored XSS payloads in every place a user can put text run nowhere; an uploaded case naming a server path is
 refused revealing nothing; a power tower typed in a box and a 20 000-digit survey are refused while another
@@ -109,7 +109,7 @@ def test_uploaded_case_naming_a_server_path_reveals_nothing(page, server_url, tm
 
 
 def _bound(idle: float) -> float:
-    """The round-trip bound: 1 s (issue 11), or twice this session's idle round trip on a machine so loaded
+    """The round-trip bound: 1 s (what a user still calls immediate), or twice this session's idle round trip on a machine so loaded
     that even an idle round trip takes over half a second (the shared CI box); the unfixed server took
     13 s to minutes, far above either."""
     return max(1.0, 2.0 * idle)

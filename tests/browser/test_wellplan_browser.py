@@ -1,4 +1,4 @@
-"""Issue 6 in a real browser: what the screen shows belongs to the case shown (items 1-5 and 7).
+"""The well-plan output in a real browser: what the screen shows belongs to the case shown.
 
 The plots are read from the page's own Bokeh document (the models BokehJS draws), not from the server's
 Python objects: a marker or legend the server computed but the page never got fails these tests.

@@ -616,7 +616,7 @@ def test_vertical_section_azimuth_box_shows_the_value_used(app):
     assert app.session.alert_kind == "danger" and view.vs_azimuth == 45.0
 
 
-# ------------------------------------------------------------------------------------------ issue 6: well-plan output
+# ------------------------------------------------------------------------------------------ the well-plan output
 SHORT_SURVEY = "MD,Inc,Azi\n0,0,0\n1000,30,30\n2000,60,30\n3000,88,30\n3834,90,30\n"  # 300 m above the bit
 
 

@@ -1,4 +1,4 @@
-"""The dashboard against hostile users, without a server (issue 11): the run queue, a destroyed session,
+"""The dashboard against hostile users, without a server: the run queue, a destroyed session,
 the shared cache, uploaded cases naming files, and the server-side upload cap."""
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The tool as the rig runs it (issue 8): flow rate sets frequency and force, catalogue tools, the mean
+"""The tool as the rig runs it: flow rate sets frequency and force, catalogue tools, the mean
 pump-open force, static vs kinetic friction, the DETF basis, and where the gain comes from."""
 import numpy as np
 import pytest
