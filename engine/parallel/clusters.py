@@ -129,7 +129,9 @@ def security_for(address: str):
 
 def probe(address: str, security=None, timeout: float = CONNECT_TIMEOUT) -> dict:
     """Ask the scheduler at `address` who it is, all within `timeout` seconds (connect, handshake, answer);
-    InputError naming the address otherwise. Runs its own event loop: call it from a plain thread."""
+    InputError naming the address otherwise. The question is asked on an event loop of its own, in a thread
+    of its own, so it works from any thread, one that runs an event loop included (asyncio.run refuses to
+    start there: a server's loop thread, a notebook, a test suite that left a loop running)."""
     from distributed.core import rpc
 
     args = {} if security is None else security.get_connection_args("client")
@@ -141,8 +143,23 @@ def probe(address: str, security=None, timeout: float = CONNECT_TIMEOUT) -> dict
         finally:
             await r.close_rpc()
 
+    answer: dict = {}
+
+    def run():
+        try:
+            answer["info"] = asyncio.run(asyncio.wait_for(ask(), timeout))
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller's thread below
+            answer["error"] = exc
+
+    t = threading.Thread(target=run, daemon=True, name="detf-dask-probe")
+    t.start()
+    t.join(timeout + 1.0)  # wait_for ends the question at `timeout`; the second is the loop's teardown
     try:
-        info = asyncio.run(asyncio.wait_for(ask(), timeout))
+        if "error" in answer:
+            raise answer["error"]
+        if "info" not in answer:
+            raise TimeoutError
+        info = answer["info"]
     except (asyncio.TimeoutError, TimeoutError):
         raise InputError(f"scheduler {address}: cannot reach a dask scheduler there within {timeout:g} s "
                          "(nothing answered)") from None

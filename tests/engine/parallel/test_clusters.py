@@ -84,6 +84,19 @@ def test_silent_scheduler_is_refused_within_5_s(listener):
     assert listener.accepted >= 1  # it did try: the bound is on a real connection
 
 
+def test_connect_from_a_thread_that_runs_an_event_loop(listener):
+    """The same refusal from inside a running event loop (a server's loop thread, a notebook; in the full test
+    suite another test leaves one running): asyncio.run cannot start there, so the probe has a thread of its
+    own (it once reported 'not a dask scheduler (RuntimeError)' here instead)."""
+    import asyncio
+
+    async def inside_a_loop():
+        with pytest.raises(InputError, match="cannot reach a dask scheduler"):
+            clusters.connect(listener.address)
+
+    asyncio.run(inside_a_loop())
+
+
 def test_configured_clusters_come_from_the_operator_only():
     """$DETF_SCHEDULER, $DETF_SCHEDULERS and --scheduler in panel's --args make the list; a bad entry is left
     out (and logged), duplicates appear once, this machine is always first."""
