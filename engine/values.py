@@ -51,3 +51,17 @@ def parse_values(text: str, dimension: str, key: str) -> list[float]:
     if not items:
         raise InputError(f"--values {text[:60]!r}: no values", key="--values")
     return [to_si(number_or_text(p), dimension, f"--values {key}") for p in items]
+
+
+def grid_axis(values, dimension: str, flag: str) -> list[float]:
+    """The values of one axis of a grid (a map's --x or --y, an uncertainty study's placements) as SI numbers
+    in ascending order: cells are laid out, and neighbours found, by value, whatever order they were typed
+    in. A value given twice is refused by name (it would be two cells in one place)."""
+    dimension = "dimensionless" if dimension in ("count", "text", "bool") else dimension
+    si = [to_si(v, dimension, flag) for v in values]
+    seen = set()
+    for v in si:
+        if v in seen:
+            raise InputError(f"{flag}: the value {v:g} (SI) is given twice; give each value once", key=flag)
+        seen.add(v)
+    return sorted(si)

@@ -14,7 +14,9 @@ import numpy as np
 import pandas as pd
 
 from engine import study
-from engine.case import Case
+from engine.case import Case, dimension_of
+from engine.study.uq import check_work
+from engine.values import grid_axis
 
 PLACEMENT = "oscillator.distance_from_bit"
 
@@ -81,11 +83,12 @@ def design_map(case: Case, x_key: str, x_values, y_key: str, y_values, executor=
     (±1 step on both axes) keeps the highest worst-case DETF — a choice that small shifts of the peaks or of
     the operating point do not spoil — with that neighbourhood's extent and its minimum.
     """
-    from engine.study.uq import check_work
-
-    check_work(case, len(list(x_values)) * len(list(y_values)), f"map {len(list(x_values))} × "
-               f"{len(list(y_values))} cells")
-    result = study.sweep(case, x_key, x_values, series=(y_key, list(y_values)), progress=progress, cancel=cancel,
+    # Ascending and unique, so the table's rows reshape onto the sorted axes and a cell's neighbours are the
+    # nearest values (typed as 200,100,300 the cells were scrambled).
+    x_values = grid_axis(x_values, dimension_of(x_key), f"--x {x_key}")
+    y_values = grid_axis(y_values, dimension_of(y_key), f"--y {y_key}")
+    check_work(case, len(x_values) * len(y_values), f"map {len(x_values)} × {len(y_values)} cells")
+    result = study.sweep(case, x_key, x_values, series=(y_key, y_values), progress=progress, cancel=cancel,
                          baselines=baselines, executor=executor)
     t = result.table
     x = np.array(sorted(set(t["value"])), dtype=float)

@@ -15,8 +15,9 @@ import numpy as np
 import pandas as pd
 
 from engine import limits, study
-from engine.case import Case
+from engine.case import Case, dimension_of
 from engine.errors import InputError
+from engine.values import grid_axis
 
 PLACEMENT = "oscillator.distance_from_bit"
 
@@ -75,7 +76,7 @@ def uncertainty(case: Case, vary: dict, samples: int, param: str, values, seed: 
     for key, (lo, hi) in vary.items():
         if not hi > lo:
             raise InputError(f"--vary {key}: need HIGH > LOW")
-    values = np.asarray(list(values), dtype=float)
+    values = np.asarray(grid_axis(values, dimension_of(param), f"--values {param}"), dtype=float)
     check_work(case.with_value(param, float(values.max())), (samples + 1) * len(values),
                f"--samples {samples} × {len(values)} values (+ the case's own curve)")
     if seed is None:
