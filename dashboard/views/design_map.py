@@ -254,7 +254,8 @@ class MapView(pn.viewable.Viewer):
                         f"{c['y'] * U.factor(yd[1], system):.4g} {U.label(yd[1], system)}")
             lines.append(f"**Map.** Best cell: {at(m.best)} — DETF {m.best['detf_N'] * ff:.1f} {fu}. Best robust "
                          f"region centred at {at(m.robust)}: DETF stays ≥ {m.robust['region_min_N'] * ff:.1f} {fu} "
-                         "one grid step either way on both axes.")
+                         "one grid step either way on both axes (cells on the grid's edge are passed over while there "
+                         "are cells inside: their neighbourhood is cut off on one side).")
         if u is not None and u.recommendation:
             lines.append(f"**Uncertainty** (seed {u.seed}). {plain(u.recommendation['reason'])}")
         return "\n\n".join(lines)

@@ -15,7 +15,7 @@ def cmd_map(args, out: Output):
     """`detf map`: the DETF over the --x by --y grid, its best cell and its most robust neighbourhood."""
     import pandas as pd
 
-    from engine.study.designmap import design_map
+    from engine.study.designmap import ROBUST_RULE, design_map
 
     case = load(args)
     xk, xd, xv = parse_axis(case, args.x, "--x")
@@ -44,8 +44,7 @@ def cmd_map(args, out: Output):
 
     summary = {"case": case.name, "units": out.system, "x": xk, "y": yk, "cells": len(rows),
                "best_cell": cell(m.best), "best_robust_region": cell(m.robust),
-               "robust_rule": "the cell whose neighbourhood (one grid step each way on both axes) has the highest "
-                              "minimum DETF; tool at least 75 m from the bit"}
+               "robust_rule": ROBUST_RULE}
     if m.lines is not None:
         summary["quarter_wave"] = [{"value": v["value"], out.name("wavelength", "length"):
                                     out.value(v["wavelength_m"], "length"),

@@ -55,6 +55,12 @@ def _allowed(x_key, y_key, x, y) -> np.ndarray:
     return ok
 
 
+# The robust region's rule in words, for the CLI's JSON, the dashboard and the manual: what robust_region does.
+ROBUST_RULE = ("the cell whose neighbourhood (one grid step each way on both axes) has the highest minimum DETF, "
+               "among the cells off the grid's edge when there are any (an edge cell's neighbourhood is cut off "
+               "on one side, so its minimum would flatter it); tool at least 75 m from the bit")
+
+
 def robust_region(detf: np.ndarray, ok: np.ndarray) -> tuple[int, int, np.ndarray]:
     """The cell whose 3×3 neighbourhood (±1 grid step on each axis, clipped at the edges) has the highest
     worst DETF, among allowed cells, preferring cells off the grid's edge (their window is one-sided), as

@@ -75,3 +75,21 @@ def test_uncertainty_lays_out_its_placements_by_value(quick_case):
     assert list(a.values) == [75.0, 100.0, 150.0]
     assert np.array_equal(a.detf, b.detf) and np.array_equal(a.p10, b.p10)
     assert a.recommendation == b.recommendation
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_robust_region_follows_its_rule_in_words(seed):
+    """The rule as `ROBUST_RULE` words it, applied by brute force to a random 4 × 10 grid (every cell allowed):
+    the highest minimum over each cell's clipped 3 × 3 neighbourhood, among the cells off the edge. Where the
+    best such minimum over ALL cells is on the edge, the words must say edge cells are passed over (they did
+    not: on a 10 × 4 grid the manual's rule picked another cell)."""
+    from engine.study.designmap import ROBUST_RULE, robust_region
+
+    rng = np.random.default_rng(seed)
+    detf = rng.normal(30e3, 3e3, (4, 10))
+    window = np.array([[detf[max(0, i - 1):i + 2, max(0, j - 1):j + 2].min() for j in range(10)]
+                       for i in range(4)])
+    inside = window[1:-1, 1:-1]
+    i, j = np.unravel_index(int(np.argmax(inside)), inside.shape)
+    assert robust_region(detf, np.ones_like(detf, dtype=bool))[:2] == (i + 1, j + 1)
+    assert "off the grid's edge" in ROBUST_RULE
