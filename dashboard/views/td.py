@@ -141,7 +141,10 @@ class TorqueDragView(pn.viewable.Viewer):
                            for k, v in fit.values.items())
         self.fit_text.object = plain(f"Fit: {values}; RMS residual "
                                      f"{U.to_display(fit.rms, 'force', self.session.units):.2f} {fu} over "
-                                     f"{len(fit.residual)} points.")
+                                     f"{len(fit.residual)} points."
+                                     + "".join(f" Warning: {w}." for w in fit.warnings))
+        if fit.warnings:
+            self.session.notify("warning", f"Fitted, but: {'; '.join(fit.warnings)}.")
         self.use_button.disabled = False
         self._redraw()
         return True

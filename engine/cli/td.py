@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from engine.cli.console import say
 from engine.cli.inputs import load
 from engine.cli.output import Output, write_csv, write_rows
 from engine.errors import InputError
@@ -136,6 +137,8 @@ def cmd_calibrate(args, out: Output):
     measured = read_measured(args.measured)
     fit = tuple(f.strip() for f in args.fit.split(",") if f.strip())
     result = calibrate(case, measured, fit)
+    for w in result.warnings:
+        say(f"warning: {w}")
     summary = {"case": case.name, "units": out.system}
     for k in result.params:
         summary[k] = result.values[k]
@@ -148,6 +151,7 @@ def cmd_calibrate(args, out: Output):
                          for r, d, m, h, mo, res in zip(measured.rows, measured.bit_depth, measured.mode,
                                                         measured.hookload, result.model, result.residual)]
     summary["iterations"] = result.iterations
+    summary["warnings"] = list(result.warnings)
     summary["notes"] = list(case.notes) + list(measured.notes)
     if args.out:
         write_csv(pd.DataFrame(summary["points"]), args.out)

@@ -26,6 +26,10 @@ MAX_ITERATIONS = 30
 # N: the largest hookload a reading can be, 20 MN (about 2 000 t): above the ~1 000-1 400 t hoisting rating of the
 # largest rigs. A value beyond it is a unit or typing error, and 1e200 N would overflow the sum of squares.
 MAX_HOOKLOAD = 2e7
+# A fit whose RMS residual exceeds this share of the median measured hookload does not describe the data: a
+# sound fit on rig data leaves a few kN on hundreds (about 1 %); kN numbers read as klbf leave several times
+# the hookload itself. This project's choice, not a sourced figure.
+MAX_RMS_SHARE = 0.10
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,6 +45,7 @@ class Calibration:
     residual: np.ndarray
     measured: Measured
     iterations: int
+    warnings: tuple[str, ...] = ()  # why the fit may mean little (see `fit_warnings`); empty for a sound fit
 
     def case(self, case: Case) -> Case:
         """`case` with the fitted friction factors set."""
@@ -136,6 +141,28 @@ def calibrate(case: Case, measured: Measured, fit=("friction_open",)) -> Calibra
     s2 = ssr / (n - p)
     cov = s2 * np.linalg.inv(jac.T @ jac)
     errors = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    return Calibration(params=fit, values={k: float(v) for k, v in zip(fit, x)},
-                       errors={k: float(e) for k, e in zip(fit, errors)}, rms=float(np.sqrt(ssr / n)), model=model,
-                       residual=r, measured=measured, iterations=it)
+    values = {k: float(v) for k, v in zip(fit, x)}
+    errs = {k: float(e) for k, e in zip(fit, errors)}
+    rms = float(np.sqrt(ssr / n))
+    return Calibration(params=fit, values=values, errors=errs, rms=rms, model=model, residual=r, measured=measured,
+                       iterations=it, warnings=fit_warnings(values, errs, rms, measured))
+
+
+def fit_warnings(values: dict, errors: dict, rms: float, measured: Measured) -> tuple[str, ...]:
+    """Why a fit may mean little, in words: a factor at a bound of [0, 1] (the data found no minimum inside),
+    a factor whose uncertainty exceeds it, an RMS residual (N) above MAX_RMS_SHARE of the median measured
+    hookload (the model does not describe the data: units, modes, string or survey)."""
+    out = []
+    for k, v in values.items():
+        if v <= 1e-6 or v >= 1.0 - 1e-6:
+            out.append(f"{k} = {v:.3f} is at its bound: the data find no minimum inside [0, 1] (check the "
+                       "hookload unit, the modes and the spread of the depths)")
+        if errors[k] > v:
+            out.append(f"{k} = {v:.3f} ± {errors[k]:.3f}: the uncertainty exceeds the value, so the fit says little "
+                       "(measure at more depths, in pickup and slack-off)")
+    scale = float(np.median(np.abs(measured.hookload)))
+    if rms > MAX_RMS_SHARE * scale:
+        out.append(f"the RMS residual {rms / 1e3:.4g} kN is {100 * rms / max(scale, 1e-9):.0f} % of the median "
+                   f"measured hookload {scale / 1e3:.4g} kN (above {100 * MAX_RMS_SHARE:.0f} %): the model does not "
+                   "describe these data (check the hookload unit, the modes, the string and the survey)")
+    return tuple(out)

@@ -182,3 +182,31 @@ def test_measured_xlsx(tmp_path):
     ws.delete_rows(3)
     wb.save(path)
     assert read_measured(path).hookload == pytest.approx([50.0 * 9806.65])
+
+
+def test_a_sound_fit_has_no_warnings():
+    """Noisy (2 kN) pickup and slack-off points at every depth: a fit that means something, and says nothing
+    more (the warnings below must not fire on good data)."""
+    fit = calibrate(_case(), _measured(0.25, 0.35, 2e3), ("friction_cased", "friction_open"))
+    assert fit.warnings == ()
+
+
+def test_points_at_one_depth_warn_that_the_fit_says_little():
+    """All points at one bit depth in the open hole: the audit's fit came out at its bound with an uncertainty
+    larger than itself (0.000 ± 1.12) and no word; now both are said."""
+    full = _measured(0.25, 0.35, 2e3, modes=("slackoff",))
+    one = [len(full) - 1] * 3  # three slack-off readings at TD, heavier than even a frictionless string gives
+    data = Measured(full.bit_depth[one], full.hookload[one] + np.array([600e3, 601e3, 599e3]),
+                    ("slackoff",) * 3, (2, 3, 4))
+    fit = calibrate(_case(), data)
+    assert fit.values["friction_open"] == 0.0
+    assert any("friction_open = 0.000 is at its bound" in w for w in fit.warnings), fit.warnings
+
+
+def test_kn_numbers_under_a_klbf_header_warn_of_a_misfit():
+    """Hookloads in kN read as klbf (4.45× too large): the model cannot follow them; the RMS residual is far
+    above the data's scale and the fit says so (it exited 0 with 0.299 ± 1.52 and an RMS of 2.99 MN)."""
+    good = _measured(0.25, 0.35, 2e3)
+    data = Measured(good.bit_depth, good.hookload * 4.448, good.mode, good.rows)
+    fit = calibrate(_case(), data)
+    assert any("RMS residual" in w for w in fit.warnings), fit.warnings
