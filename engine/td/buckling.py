@@ -16,7 +16,9 @@ T·curvature term in a curved one):
   Cunha, "Buckling of tubulars inside wellbores: a review", SPE 87895, 2004):
                                                      F_s = 2.55 (E I w_b²)^⅓,   F_h = 5.55 (E I w_b²)^⅓
 - near vertical the larger of the vertical and the inclined values is used (at every inclination: the
-  inclined value exceeds the vertical one from ≈ 0.3° for 5" drill pipe in an 8½" hole, so taking the larger
+  inclined value exceeds the vertical one from ≈ 0.3° for the sinusoidal load and ≈ 0.6° for the helical
+  (the ratio of the two crossovers' sin(inc) is (5.55 / 2√2)² / (2.55 / 2)² ≈ 2.4, whatever the pipe) for
+  5" drill pipe in an 8½" hole, so taking the larger
   everywhere only matters where the hole is vertical or nearly so).
 - extra wall contact of a helically buckled string (Mitchell, "New concepts for helical buckling", SPE
   Drilling Eng., Sept 1988, 303–310): w_h = r F² / (4 E I), N/m, added to the soft-string contact force.

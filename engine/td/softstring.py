@@ -37,7 +37,9 @@ G = 9.80665  # m/s²
 MODES = {"slackoff": 1.0, "pickup": -1.0, "rotating": 0.0}
 E_DOWN = np.array([0.0, 0.0, 1.0])
 # Compression (N) taken as lock-up: ~20× the axial yield load of any drill pipe (2–5 MN), reached only when the
-# helical-contact feedback runs away (F' ∝ F²); from there to F = ∞ is < 0.01 m of string for drill pipe.
+# helical-contact feedback runs away (F' ≈ μ r F² / (4 E I) there). From this cap to F = ∞ is 4 E I / (μ r F_cap)
+# of string: ≈ 3.7 m for 5" drill pipe in an 8½" hole at μ 0.3 (E I ≈ 1.2 MN·m², r ≈ 0.045 m), so the reported
+# lockup_md lies that much deeper than the point where the compression is infinite (not solved exactly here).
 LOCKUP_COMPRESSION = 1e8
 
 
@@ -69,7 +71,8 @@ class TorqueDrag:
     soft_contact: np.ndarray | None = None
     helical_contact: bool = False
     locked: bool = False        # the compression ran away (lock-up) before reaching surface
-    lockup_md: float = float("nan")  # m, where it did; tension above it is NaN and hookload NaN
+    lockup_md: float = float("nan")  # m, where the compression passed LOCKUP_COMPRESSION (a few m deeper
+    # than where it is infinite, see LOCKUP_COMPRESSION); tension above it is NaN and hookload NaN
 
     @property
     def intervals(self):

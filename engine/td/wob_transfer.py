@@ -2,8 +2,10 @@
 
 The slack-off hookload H(WOB) of the soft string (with buckling and helical contact as the case says) falls
 as the WOB rises. The surface weight slacked off is S = H(0) − H(WOB), H(0) the off-bottom slack-off
-hookload. The WOB-transfer curve is WOB against S; its slope dWOB/dS is 1 in a frictionless vertical hole and
-falls with friction. Lock-up is where more slack-off no longer raises the WOB (dWOB/dS → 0): with Mitchell's
+hookload. The WOB-transfer curve is WOB against S; its slope dWOB/dS is 1 in a straight hole, whatever the
+friction (the wall contact there is the weight's alone, w_b sin(inc), and does not grow with the compression:
+1.0 at 45° and μ 0.3). Only what makes the contact grow with the compression lowers it: curvature (T κ) and
+Mitchell's helical contact. Lock-up is where more slack-off no longer raises the WOB (dWOB/dS → 0): with Mitchell's
 helical contact the compression obeys F' ∝ F² in the buckled part and runs away (S → ∞ at a finite WOB).
 The rig also cannot slack off more than the whole hookload (H ≥ 0: the surface cannot push), so the highest
 reachable WOB is where H = 0 or the string locks up, whichever comes first.
