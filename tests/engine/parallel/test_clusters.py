@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import threading
 import time
 
 import pytest
@@ -90,11 +91,19 @@ def test_connect_from_a_thread_that_runs_an_event_loop(listener):
     own (it once reported 'not a dask scheduler (RuntimeError)' here instead)."""
     import asyncio
 
-    async def inside_a_loop():
-        with pytest.raises(InputError, match="cannot reach a dask scheduler"):
-            clusters.connect(listener.address)
+    caught = []
 
-    asyncio.run(inside_a_loop())
+    async def inside_a_loop():
+        try:
+            clusters.connect(listener.address)
+        except InputError as exc:
+            caught.append(str(exc))
+
+    # A thread of the test's own, for its loop: the suite may already run one in this thread.
+    t = threading.Thread(target=lambda: asyncio.new_event_loop().run_until_complete(inside_a_loop()))
+    t.start()
+    t.join(30)
+    assert caught and "cannot reach a dask scheduler" in caught[0], caught
 
 
 def test_configured_clusters_come_from_the_operator_only():
