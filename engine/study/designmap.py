@@ -15,7 +15,7 @@ import pandas as pd
 
 from engine import study
 from engine.case import Case, dimension_of
-from engine.study.uq import check_work
+from engine.study.sweeps import check_study_work
 from engine.values import grid_axis
 
 PLACEMENT = "oscillator.distance_from_bit"
@@ -93,7 +93,7 @@ def design_map(case: Case, x_key: str, x_values, y_key: str, y_values, executor=
     # nearest values (typed as 200,100,300 the cells were scrambled).
     x_values = grid_axis(x_values, dimension_of(x_key), f"--x {x_key}")
     y_values = grid_axis(y_values, dimension_of(y_key), f"--y {y_key}")
-    check_work(case, len(x_values) * len(y_values), f"map {len(x_values)} × {len(y_values)} cells")
+    check_study_work(case, len(x_values) * len(y_values), f"map {len(x_values)} × {len(y_values)} cells")
     result = study.sweep(case, x_key, x_values, series=(y_key, y_values), progress=progress, cancel=cancel,
                          baselines=baselines, executor=executor)
     t = result.table

@@ -25,7 +25,7 @@ from engine.study.placement import MIN_DISTANCE_FROM_BIT, quarter_wave_lines, re
 from engine.study.results import Batch, Detf, Sweep
 from engine.study.runs import baseline_key, check_runs, expected_duration, tool_hookload
 from engine.transient import runner
-from engine.transient.setup import element_length
+from engine.transient.setup import build_model, element_length
 
 BATCHES_PER_WORKER = 4  # see detf_runs
 
@@ -267,3 +267,14 @@ def _value_si(case: Case, key: str) -> float:
     for part in key.split("."):
         node = node[int(part)] if isinstance(node, list) else node[part]
     return float(node)
+
+
+def check_study_work(case: Case, runs: int, what: str) -> None:
+    """Refuse a study of `runs` runs like `case` above `limits.check_study_work`, before any of its cases is
+    built: the node-steps of one run are estimated from `case`'s own model (its tool run, at its longest)."""
+    if runs > limits.MAX_UQ_RUNS:  # said before a model is built: the count alone decides
+        limits.check_study_work(runs, 0.0, 0, what)
+    model = build_model(case, True)
+    n = case.numerics
+    cost = limits.run_cost(model.n_nodes, model.dt, n.longest, n.sample_interval)
+    limits.check_study_work(runs, cost.node_steps, cost.samples, what)

@@ -14,9 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from engine import limits, study
+from engine import study
 from engine.case import Case, dimension_of
 from engine.errors import InputError
+from engine.study.sweeps import check_study_work
 from engine.values import grid_axis
 
 PLACEMENT = "oscillator.distance_from_bit"
@@ -77,7 +78,7 @@ def uncertainty(case: Case, vary: dict, samples: int, param: str, values, seed: 
         if not hi > lo:
             raise InputError(f"--vary {key}: need HIGH > LOW")
     values = np.asarray(grid_axis(values, dimension_of(param), f"--values {param}"), dtype=float)
-    check_work(case.with_value(param, float(values.max())), (samples + 1) * len(values),
+    check_study_work(case.with_value(param, float(values.max())), (samples + 1) * len(values),
                f"--samples {samples} × {len(values)} values (+ the case's own curve)")
     if seed is None:
         seed = int(np.random.SeedSequence().entropy % 2**31)
@@ -115,17 +116,6 @@ def uncertainty(case: Case, vary: dict, samples: int, param: str, values, seed: 
     notes = tuple(dict.fromkeys(n for d in found for n in d.tool.notes))
     return Uncertainty(param=param, values=values, vary=dict(vary), seed=seed, inputs=inputs, detf=detf,
                        detf_err=err, p10=p10, p50=p50, p90=p90, recommendation=rec, nominal=nominal, notes=notes)
-
-
-def check_work(case: Case, runs: int, what: str) -> None:
-    """Refuse a study of `runs` runs like `case` above `limits.check_study_work`, before any of its cases is
-    built: the node-steps of one run are estimated from `case`'s own model (its tool run, at its longest)."""
-    if runs > limits.MAX_UQ_RUNS:  # said before a model is built: the count alone decides
-        limits.check_study_work(runs, 0.0, 0, what)
-    model = study.build_model(case, True)
-    n = case.numerics
-    cost = limits.run_cost(model.n_nodes, model.dt, n.longest, n.sample_interval)
-    limits.check_study_work(runs, cost.node_steps, cost.samples, what)
 
 
 def parse_vary(case: Case, items) -> dict:
