@@ -158,7 +158,7 @@ class Runner(param.Parameterized):
                     f"(the server runs {self.queue.slots} at a time).")
             self.post(lambda: self._progress(cancel, None, text))
         for job in jobs:
-            if job.before is not None and not self._attempt(job, lambda job=job: job.before(cancel)):
+            if job.before is not None and not self._attempt(job, lambda job=job: job.before(cancel))[0]:
                 return
         try:
             if not cached:
@@ -198,18 +198,16 @@ class Runner(param.Parameterized):
                     rows.append(row)
                     self._post_partial(cancel, staged, case, job, rows, throttle=True)
                 kwargs["on_result"] = on_result
-            out = {}
-
             def compute(job=job, kwargs=kwargs, borrowed=borrowed):
                 try:
                     if cancel.is_set():
                         raise study.Cancelled()
-                    out["result"] = job.compute(progress, cancel, **kwargs)
+                    return job.compute(progress, cancel, **kwargs)
                 finally:
                     self.queue.release(borrowed)
-            if not self._attempt(job, compute):
+            ok, result = self._attempt(job, compute)
+            if not ok:
                 return
-            result = out["result"]
             done_before += job.seconds
             staged.update(result if job.result_name is None else {job.result_name: result})
             if i + 1 < len(jobs):
@@ -218,11 +216,11 @@ class Runner(param.Parameterized):
         self._finish("success", f"Done in {elapsed:.1f} s" + (" (from cache)" if cached else "") + ".",
                      results=staged, case=case)
 
-    def _attempt(self, job: Job, fn) -> bool:
-        """fn() for `job`; on a cancel or an error, the run's end message (previous results kept) and False."""
+    def _attempt(self, job: Job, fn) -> tuple[bool, object]:
+        """(True, fn()) for `job`; on a cancel or an error, the run's end message (previous results kept) and
+        (False, None)."""
         try:
-            fn()
-            return True
+            return True, fn()
         except study.Cancelled:
             self._finish("warning", "Run cancelled: previous results kept.")
         except (InputError, ValueError) as exc:
@@ -231,7 +229,7 @@ class Runner(param.Parameterized):
             log.exception("run failed")
             self._finish("danger", f"Run failed ({job.label}): unexpected {type(exc).__name__}: {exc}. "
                                    "Previous results kept.")
-        return False
+        return False, None
 
     PARTIAL_INTERVAL_S = 0.3  # a streaming sweep redraws at most this often (the last points come with its end)
 
