@@ -114,7 +114,8 @@ def _grid(bit_depth, breaks, max_step):
 def soft_string(trajectory: Trajectory, bit_depth: float, segments: tuple[Segment, ...], buoyancy_factor: float,
                 mu_cased: float, mu_open: float, casing_shoe: float, mode: str, wob: float,
                 max_step: float = 1.0, hole_diameter: float | None = None,
-                helical_contact: bool = False, point_forces=(), casing_id: float | None = None) -> TorqueDrag:
+                helical_contact: bool = False, point_forces=(), casing_id: float | None = None,
+                buckling_loads: bool = True) -> TorqueDrag:
     """Integrate the soft-string equation from the bit to surface on a grid of spacing <= max_step (m).
 
     hole_diameter (m): if given, the buckling loads and state are computed; helical_contact then adds
@@ -127,6 +128,10 @@ def soft_string(trajectory: Trajectory, bit_depth: float, segments: tuple[Segmen
     point_forces: ((distance from the bit (m), force (N, + down)), ...) applied to the string at those points
     (the tool's mean pump-open force, a pair across the shock tool): the tension steps up by the force there,
     going up the hole. The tension at such a grid point is the value just above it.
+    buckling_loads False: skip the per-point critical loads (the curved-hole roots, about half the call's time)
+    for a caller that needs only the tension, the integrals and the lock-up (the transient model): those are
+    the same to the bit, the helical contact included (the integration decides it from the local criterion);
+    the buckling fields are then None and `contact` / `friction` per point are the soft string's alone.
     """
     if mode not in MODES:
         raise InputError(f"mode: {mode!r} is not one of slackoff, pickup, rotating")
@@ -186,7 +191,7 @@ def soft_string(trajectory: Trajectory, bit_depth: float, segments: tuple[Segmen
     cum_friction = np.concatenate([[0.0], np.cumsum(fric_step)])
     extra = {}
     total = wc
-    if hole_diameter is not None:
+    if hole_diameter is not None and buckling_loads:
         ei_node, rc_node, rh_node, kh_node = (np.append(a, a[-1]) for a in (ei, rc, rh, kh))
         compression = -T
         lat_weight = wb_node[:, None] * (E_DOWN[None, :] - t_node[:, 2:3] * t_node)

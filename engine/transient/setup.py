@@ -97,7 +97,7 @@ def _model_at(case: Case, with_tool: bool, wob: float, coarsen: float = 1.0) -> 
                          case.hole.friction_open, case.hole.casing_shoe, "slackoff", wob,
                          max_step=min(1.0, h / 2), hole_diameter=case.hole.bit_diameter,
                          helical_contact=case.numerics.helical_contact, casing_id=case.hole.casing_id,
-                       **_pump_open_pair(case, with_tool))
+                         buckling_loads=False, **_pump_open_pair(case, with_tool))  # the model needs no loads
     check_reachable(static)
     n = case.numerics
     pump_open = case.tool.pump_open_force if (with_tool and case.tool is not None) else 0.0

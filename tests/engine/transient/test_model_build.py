@@ -1,0 +1,52 @@
+"""A transient model's build: it takes from the static soft-string solution only what it uses (the tension,
+the friction and gravity integrals, the lock-up), so the curved-hole buckling roots are not computed for it,
+and what it uses is the same to the bit as from the full T&D solution."""
+import dataclasses
+
+import numpy as np
+
+from engine.td import buckling
+from engine.td.softstring import soft_string
+from engine.transient import setup
+from engine.transient.model import assemble
+
+
+def _static(case, buckling_loads):
+    return soft_string(setup.trajectory_of(case), case.bit_depth, setup.segments_of(case, True),
+                       setup.buoyancy(case), case.hole.friction_cased, case.hole.friction_open,
+                       case.hole.casing_shoe, "slackoff", case.drilling.wob, max_step=1.0,
+                       hole_diameter=case.hole.bit_diameter, helical_contact=case.numerics.helical_contact,
+                       casing_id=case.hole.casing_id, buckling_loads=buckling_loads)
+
+
+def test_model_build_skips_the_buckling_loads(study_case, monkeypatch):
+    """build_model never calls buckling.critical_loads (≈ half of a build's 21 ms on the study case)."""
+    def refuse(*args, **kwargs):
+        raise AssertionError("the transient model computed buckling critical loads")
+
+    monkeypatch.setattr(buckling, "critical_loads", refuse)
+    model = setup.build_model(study_case, True)
+    assert model.n_nodes > 100
+    setup.build_model(study_case, False)
+
+
+def test_lazy_static_profile_gives_the_same_model_bit_for_bit(study_case):
+    """With and without the buckling loads: the same tension, integrals and hookload (helical contact on, at
+    a WOB that buckles the lateral helically, so Mitchell's contact is in the integral), hence the same model."""
+    case = study_case.with_values({"numerics.helical_contact": True})
+    heavy = case.with_values({"drilling.wob": 90e3})
+    full, lazy = _static(heavy, True), _static(heavy, False)
+    assert np.any(full.buckling_state == buckling.HELICAL)  # the case exercises Mitchell's contact
+    assert lazy.sinusoidal_load is None and lazy.buckling_state is None
+    for name in ("md", "tension", "cum_gravity", "cum_friction"):
+        assert np.array_equal(getattr(full, name), getattr(lazy, name), equal_nan=True), name
+    assert (full.hookload, full.locked) == (lazy.hookload, lazy.locked)
+    segs, h = setup.segments_of(case, True), setup.element_length(case)[0]
+    args = (case.hole.friction_cased, case.hole.friction_open, case.hole.casing_shoe, setup.buoyancy(case),
+            case.numerics.damping, case.oscillator, case.drilling.wob, case.drilling.wob_threshold,
+            case.drilling.c_rop, h)
+    a = assemble(segs, case.bit_depth, setup.trajectory_of(case), _static(case, True), *args)
+    b = assemble(segs, case.bit_depth, setup.trajectory_of(case), _static(case, False), *args)
+    for f in dataclasses.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        assert np.array_equal(x, y) if isinstance(x, np.ndarray) else x == y, f.name
