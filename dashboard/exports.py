@@ -21,7 +21,7 @@ import pandas as pd
 from dashboard import units as U
 from dashboard.plots.results import placement, static_profile, sweep_curve, wob_series
 from dashboard.plots.well import string_diagram, trajectory_frame, trajectory_plots
-from dashboard.sentences import human, recommendation, recommended_words
+from dashboard.sentences import human, recommendation, recommended_words, shown_value
 from dashboard.state import QUANTITIES, value_of
 from engine import csvsafe
 from engine.errors import InputError
@@ -249,27 +249,32 @@ def _svg_inline(obj) -> str:
 
 # What an input left blank means (the engine's defaults), for the report's case table.
 BLANK = {"numerics.damping": "from mud", "numerics.element_length": "auto (λ/80 at the tool's frequency)",
-         "numerics.duration": "accuracy-controlled", "numerics.transient": "detected (MSER)"}
+         "numerics.duration": "accuracy-controlled", "numerics.transient": "detected (MSER)",
+         "rig.max_pump_pressure": "not checked", "rig.max_flow_rate": "not checked",
+         "bit.tfa": "from the nozzles (none given: typical 3 × 14/32 in)", "mwd.distance_from_bit": "not given"}
 
 
 def _fmt(v, dim, system, key=""):
+    """An input as the case table shows it: as its box does (`sentences.shown_value`, the quantity's one
+    rounding rule: 10.43 ppg, 555 gpm), 'from mud' and the like for a blank."""
     if v is None:
         return BLANK.get(key, "default")
-    if isinstance(v, bool) or isinstance(v, str):
-        return str(v).lower()
-    if dim == "count":
-        return f"{int(v)}"
-    return f"{human(U.to_display(v, dim, system))} {U.label(dim, system)}".strip()
+    return shown_value(v, dim, system, key)
 
 
-def _cell(v, column: str) -> str:
-    """A string-table cell for people: pipe sizes to 3 decimals in inches (0.1 mm in SI), lengths and weights
-    by size, never an exponent."""
+# The string table's columns (string_frame) -> their display dimension, for the rounding rule of each.
+STRING_DIMS = {"from bit": "length", "to": "length", "length": "length", "OD": "diameter", "ID": "diameter",
+               "linear mass": "linear_mass", "weight in air": "force"}
+
+
+def _cell(v, column: str, system: str) -> str:
+    """A string-table cell for people: by its quantity's rounding rule (pipe sizes to 3 decimals in inches,
+    0.1 mm in SI; lengths to 0.1 ft or m), thousands separated, never an exponent."""
     if isinstance(v, str):
         return v
-    if column.startswith(("OD", "ID")):
-        return number(v, 3 if "(in)" in column else 1)
-    return human(v)
+    dim = STRING_DIMS.get(column.split(" (")[0])
+    places = None if dim is None else U.decimals(dim, system)
+    return human(v) if places is None else number(v, places)
 
 
 REPORT_CSS = """
@@ -350,7 +355,7 @@ def report_html(session, calibration=None) -> bytes:
     load_matplotlib()
     case, s = session.case, session.units
     esc = html.escape
-    fu, lu = U.label("force", s), U.label("length", s)
+    fu = U.label("force", s)
     traj = session.trajectory
     where = f"Oscillator (lower end) {study.placement_words(case, s)['text']}."  # the engine's words, our units
     rec_html = "<p class='muted'>No placement sweep yet: press Run in the dashboard.</p>"
@@ -373,7 +378,7 @@ def report_html(session, calibration=None) -> bytes:
         wob_fig = _figure(wob_series(d, s, "matplotlib", transient=case.numerics.transient))
         row = lambda label, run: (f"<tr><td>{label}</td><td class='num'>{number(run.mean_wob * ff)} ± "  # noqa: E731
                                   f"{err_text(run.mean_wob_err * ff)}</td>"
-                                  f"<td class='num'>{number(run.rop * fs)}</td></tr>")
+                                  f"<td class='num'>{number(run.rop * fs, U.decimals('speed', s))}</td></tr>")
         wob_rows = (f"<table><tr><th></th><th class='num'>mean WOB ({fu})</th><th class='num'>ROP "
                     f"({U.label('speed', s)})</th></tr>{row('with tool', d.tool)}{row('without tool', d.baseline)}"
                     f"<tr><td><b>DETF</b></td><td class='num'><b>{number(d.value * ff)} ± "
@@ -392,7 +397,7 @@ def report_html(session, calibration=None) -> bytes:
     half = (len(inputs) + 1) // 2
     string_df = string_frame(case, s)
     string_rows = "".join(
-        "<tr>" + "".join(f"<td{'' if isinstance(v, str) else ' class=num'}>{esc(_cell(v, c))}</td>"
+        "<tr>" + "".join(f"<td{'' if isinstance(v, str) else ' class=num'}>{esc(_cell(v, c, s))}</td>"
                          for v, c in zip(row, string_df.columns)) + "</tr>"
         for row in string_df.itertuples(index=False))
     string_head = "".join(f"<th>{esc(c)}</th>" for c in string_df.columns)
@@ -402,9 +407,8 @@ def report_html(session, calibration=None) -> bytes:
     last = float(case.survey.md[-1])
     ext = case.bit_depth - last
     survey_text = (f"{esc(getattr(session, 'survey_source', '') or 'case file')}: {len(case.survey.md)} stations to "
-                   f"MD {human(U.to_display(last, 'length', s))} {lu}; bit at MD "
-                   f"{human(U.to_display(case.bit_depth, 'length', s))} {lu}"
-                   + (f", {human(U.to_display(ext, 'length', s))} {lu} below the last station (straight "
+                   f"MD {U.shown(last, 'length', s)}; bit at MD {U.shown(case.bit_depth, 'length', s)}"
+                   + (f", {U.shown(ext, 'length', s)} below the last station (straight "
                       "extension, dashed in the plots)" if ext > 1e-6 else ""))
     units = ("SI (m, kN, mm, kg/m)" if s == "si" else "field (ft, klbf, in, lb/ft)")
     stale = stale_words(session)
@@ -432,7 +436,7 @@ def report_html(session, calibration=None) -> bytes:
 hookload held constant).</p>
 <section><h2>Recommendation</h2>{rec_html}<p>{esc(where)}</p></section>
 <section><h2>DETF versus placement</h2>{placement_fig}</section>
-<section><h2>WOB with and without the tool (tool {human(U.to_display(case.oscillator.distance_from_bit, 'length', s))} {lu} from the bit)</h2>
+<section><h2>WOB with and without the tool (tool {U.shown(case.oscillator.distance_from_bit, 'length', s)} from the bit)</h2>
 {wob_fig}{wob_rows}</section>
 {_tool_and_td_html(session, calibration)}
 <section><h2>Trajectory: plan view and vertical section (to scale)</h2>{traj_fig}</section>

@@ -44,12 +44,22 @@ class SweepSettings(pn.viewable.Viewer):
     def _dim(self, key):
         return QUANTITIES[key][1]
 
+    def _shown(self, si: float, key: str, system: str) -> float:
+        """An SI value as its box shows it: in display units, by the quantity's one rounding rule
+        (`units.DECIMALS`: 6692.9 ft, 10.43 ppg), the same as every other box, sentence and export."""
+        dim = self._dim(key)
+        return float(fmt_number(U.to_display(si, dim, system), decimals=U.decimals(dim, system)))
+
+    def _series_text(self, key: str, values_si, system: str) -> str:
+        return ", ".join(fmt_number(self._shown(v, key, system)) for v in values_si)
+
     @param.depends("key", watch=True)
     def _reset_range(self):
         lo, hi, n = SWEEPABLE[self.key]
-        dim, system = self._dim(self.key), self.session.units
-        self._exact = {}
-        self.param.update(start=U.to_display(lo, dim, system), stop=U.to_display(hi, dim, system), count=n)
+        system = self.session.units
+        # The default ends exactly (75 m), shown rounded (246.1 ft): an untouched box sweeps the exact value.
+        self._exact = {name: (self._shown(si, self.key, system), si) for name, si in (("start", lo), ("stop", hi))}
+        self.param.update(start=self._exact["start"][0], stop=self._exact["stop"][0], count=n)
         self._relabel()
 
     @param.depends("series_key", watch=True)
@@ -64,21 +74,20 @@ class SweepSettings(pn.viewable.Viewer):
             self.param.series_values.label = U.with_unit("Values", self._dim(self.series_key), system)
 
     def _on_units(self, event):
-        """Show the range in the new units, rounded for reading (246.06 ft, not 246.062992126), while the
-        exact SI ends are kept: an untouched range sweeps the same values after SI -> field -> SI."""
+        """Show the range in the new units, rounded by the quantity's rule (246.1 ft, not 246.062992126), while
+        the exact SI ends are kept: an untouched range sweeps the same values after SI -> field -> SI."""
         old, new = event.old, event.new
-        dim = self._dim(self.key)
         values = {}
         for name in ("start", "stop"):
             si = self._si(name, old)
-            shown = float(fmt_number(U.to_display(si, dim, new)))
+            shown = self._shown(si, self.key, new)
             self._exact[name] = (shown, si)
             values[name] = shown
         if self.series_key != "none" and self.series_values.strip():
             try:
                 sdim = self._dim(self.series_key)
-                sv = [U.to_display(U.from_display(v, sdim, old), sdim, new) for v in self._series_numbers()]
-                values["series_values"] = ", ".join(fmt_number(v) for v in sv)
+                values["series_values"] = self._series_text(
+                    self.series_key, [U.from_display(v, sdim, old) for v in self._series_numbers()], new)
             except ValueError:
                 pass
         self.param.update(**values)
@@ -155,16 +164,12 @@ class SweepSettings(pn.viewable.Viewer):
             series = block.get("series_param"), block.get("series_values")
         lo_b, hi_b = self.param.count.bounds
         self.key = key  # resets the range: set the range after
-        dim = self._dim(key)
-        self._exact = {"start": (float(fmt_number(U.to_display(lo, dim, system))), lo),
-                       "stop": (float(fmt_number(U.to_display(hi, dim, system))), hi)}
+        self._exact = {"start": (self._shown(lo, key, system), lo), "stop": (self._shown(hi, key, system), hi)}
         values = {"start": self._exact["start"][0], "stop": self._exact["stop"][0],
                   "count": min(hi_b, max(lo_b, count))}
         skey, svals = series
         if skey and skey in self.param.series_key.objects.values():
-            sdim = self._dim(skey)
-            values.update(series_key=skey,
-                          series_values=", ".join(fmt_number(U.to_display(v, sdim, system)) for v in svals))
+            values.update(series_key=skey, series_values=self._series_text(skey, svals, system))
         else:
             values.update(series_key="none", series_values="")
         self.param.update(**values)

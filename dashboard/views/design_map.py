@@ -242,22 +242,30 @@ class MapView(pn.viewable.Viewer):
         return {"unc": self.results.uncertainty, "system": self.session.units}
 
     def _summary(self) -> str:
+        """The map's best cell and robust region and the P10-based placement, in the session's display units
+        and each quantity's rounding rule (`units.shown`): the engine's `reason` is worded in SI."""
+        from engine.wording import recommendation
+
         system, lines = self.session.units, []
-        fu = U.label("force", system)
-        ff = U.factor("force", system)
         m, u = self.results.design_map, self.results.uncertainty
         if m is not None:
             xd, yd = QUANTITIES[m.x_key], QUANTITIES[m.y_key]
 
             def at(c):
-                return (f"{c['x'] * U.factor(xd[1], system):.4g} {U.label(xd[1], system)}, {yd[0].lower()} "
-                        f"{c['y'] * U.factor(yd[1], system):.4g} {U.label(yd[1], system)}")
-            lines.append(f"**Map.** Best cell: {at(m.best)} — DETF {m.best['detf_N'] * ff:.1f} {fu}. Best robust "
-                         f"region centred at {at(m.robust)}: DETF stays ≥ {m.robust['region_min_N'] * ff:.1f} {fu} "
-                         "one grid step either way on both axes (cells on the grid's edge are passed over while there "
-                         "are cells inside: their neighbourhood is cut off on one side).")
+                return f"{U.shown(c['x'], xd[1], system)}, {yd[0].lower()} {U.shown(c['y'], yd[1], system)}"
+            lines.append(f"**Map.** Best cell: {at(m.best)} — DETF {U.shown(m.best['detf_N'], 'force', system)}. "
+                         f"Best robust region centred at {at(m.robust)}: DETF stays ≥ "
+                         f"{U.shown(m.robust['region_min_N'], 'force', system)} one grid step either way on both "
+                         "axes (cells on the grid's edge are passed over while there are cells inside: their "
+                         "neighbourhood is cut off on one side).")
         if u is not None and u.recommendation:
-            lines.append(f"**Uncertainty** (seed {u.seed}). {plain(u.recommendation['reason'])}")
+            rec = u.recommendation
+            head, text = recommendation(rec, system)
+            varied = ", ".join(QUANTITIES[k][0].lower() if k in QUANTITIES else k for k in u.vary)
+            lines.append(f"**Uncertainty** (seed {u.seed}). Judged by P10 over {len(u.inputs)} samples of "
+                         f"{plain(varied)} (the DETF that 9 in 10 of the sampled inputs exceed). {head}. {text} "
+                         f"There P50 is {U.shown(rec['p50_N'], 'force', system)} and P90 "
+                         f"{U.shown(rec['p90_N'], 'force', system)}.")
         return "\n\n".join(lines)
 
     def _refresh(self, *events):

@@ -52,6 +52,28 @@ def test_map_and_band_results_and_summary(app):
     app.session.units = "si"
 
 
+def test_the_summary_reads_in_field_units(app):
+    """In field units the map's cells and the uncertainty's recommendation (P10, P50, P90, distances) are in
+    ft and klbf by the quantities' rules, with the varied inputs by their labels: nothing in m or kN."""
+    import re
+
+    from dashboard import units as U
+
+    m = app.design
+    app.session.units = "field"
+    try:
+        text = m.summary.object
+        unc = text[text.index("**Uncertainty**"):]
+        rec = m.results.uncertainty.recommendation
+        assert f"There P50 is {U.shown(rec['p50_N'], 'force', 'field')} and P90" in unc
+        assert re.search(r"Recommended placement: [\d,]+ ft from the bit", unc)
+        assert "klbf" in unc and "friction, open hole" in unc and "hole.friction_open" not in unc
+        assert not re.search(r"\d (m|kN)\b", text), text
+        assert U.shown(m.results.design_map.best["detf_N"], "force", "field") in text
+    finally:
+        app.session.units = "si"
+
+
 def test_heat_map_draws_lines_cells_and_region(app):
     """The heat map overlays the grid (QuadMesh), one curve per ¼λ peak / ½λ dip present in the grid, the best
     cell and the robust region's box; the band plot an Area from P10 to P90 around the case's own curve."""

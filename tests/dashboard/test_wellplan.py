@@ -330,6 +330,62 @@ def test_the_string_diagram_reads_od_in_pipe_units_with_a_legend_and_colours_by_
     assert {el.label for el in mpl if isinstance(el, hv.Rectangles)} == {s.component.kind for s in segs}
 
 
+def test_the_placement_range_boxes_follow_the_rounding_rule_and_sweep_the_exact_values(app):
+    """The placement range in field units reads 246.1 ft (not 246.062992…), a study block's 2040 m reads
+    6692.9 ft, and an untouched range still sweeps the exact SI ends; the same rule after a unit switch back."""
+    from dashboard import units as U
+
+    place = app.placement_settings
+    app.session.units = "field"
+    place.apply_study({"placement_start": 75.0, "placement_stop": 2040.0, "placement_step": 655.0})
+    assert (place.start, place.stop) == (246.1, 6692.9)
+    assert place.spec()["values"][0] == 75.0 and place.spec()["values"][-1] == 2040.0
+    sweep = app.sweep_settings
+    sweep.key = "drilling.rop_ref"  # a default range in another unit: 2-12 m/h -> 6.6-39.4 ft/h
+    assert (sweep.start, sweep.stop) == (6.6, 39.4) and sweep.spec()["values"][0] == pytest.approx(2 / 3600)
+    app.session.units = "si"
+    assert (place.start, place.stop) == (75.0, 2040.0)
+    for box in (place.start, place.stop, sweep.start, sweep.stop):
+        assert len(repr(box).partition(".")[2]) <= U.decimals("length", "si"), box
+
+
+def test_the_reports_case_table_reads_as_the_boxes_do(app):
+    """In field units the report's inputs are in field units with the boxes' rounding (10.43 ppg, 476 gpm,
+    659.4 ft), the string table by the same rule (lengths to 0.1 ft, pipe sizes to 0.001 in), never SI units."""
+    import re
+
+    from dashboard import units as U
+
+    s = app.session
+    s.units = "field"
+    page = exports.report_html(s).decode()
+    case_table = page[page.index("<h2>Case</h2>"):page.index("<h2>Survey: what the reader found")]
+    cells = dict(re.findall(r"<tr><td>([^<]+)</td><td>([^<]+)</td></tr>", case_table))
+    assert cells["Mud density"] == U.shown(s.case.mud.density, "density", "field") == "10.43 ppg"
+    assert cells["Flow rate"] == app.operation.widget("flow_rate").value + " gpm"
+    assert cells["Distance from bit"] == app.oscillator.widget("distance").value + " ft"
+    assert not re.search(r"\d (kg/m³|L/s|kN|mm)\b", case_table), case_table
+    string_table = page[page.index("String from the bit up"):page.index("<h2>Case</h2>")]
+    assert re.search(r"<td class=num>6,781\.0</td>", string_table) and "<td class=num>4.276</td>" in string_table
+
+
+def test_the_string_export_and_the_reports_pulse_are_in_field_units(app):
+    """The string export's OD axis (SVG and CSV) is in inches in field units, and the report gives the
+    catalogue tool's pulse and mean drop in psi (bar in SI), never MPa."""
+    from dashboard import units as U
+
+    s = app.session
+    assert s.update({"oscillator.catalogue": "osc-675"}), s.alert
+    s.units = "field"
+    assert "OD (in)" in exports.export("string", "svg", s).decode()
+    assert "OD (in)" in exports.export("string", "csv", s).decode().splitlines()[0]
+    for system, unit in (("field", "psi"), ("si", "bar")):
+        s.units = system
+        page = exports.report_html(s).decode()
+        pulse = U.shown(s.case.tool.pressure_drop, "pump_pressure", system)
+        assert f"Pulse (peak to peak)</td><td>{pulse}</td>" in page and pulse.endswith(unit) and "MPa" not in page
+
+
 # ------------------------------------------------------------------------------------------ 6. plots fit
 def test_the_static_profile_follows_the_bit_to_a_shallower_depth(app):
     """The page's static profile (both linked panels, rendered to bokeh as the browser gets them) spans
