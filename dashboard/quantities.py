@@ -35,6 +35,16 @@ QUANTITIES = {
     "drilling.rop_ref": ("Reference ROP", "speed", "Rock law: ROP_ref at WOB_ref, zero at the threshold."),
     "drilling.wob_ref": ("WOB at reference ROP", "force", "Bottom-hole WOB that gives the reference ROP."),
     "drilling.wob_threshold": ("WOB threshold", "force", "Below this WOB the bit does not advance."),
+    # The optional rig, bit and MWD sections (dashboard/views/pump.py): the pressure budget and the MWD checks.
+    "rig.max_pump_pressure": ("Pump pressure limit", "pump_pressure",
+                              "Highest standpipe pressure the pumps and lines are rated for (blank: not checked)."),
+    "rig.max_flow_rate": ("Pump flow-rate limit", "flow_rate", "Highest flow rate the pumps give (blank: not checked)."),
+    "bit.tfa": ("Bit total flow area", "area", "Nozzle area of the bit (or give the nozzle sizes; blank and no "
+                                             "nozzles: a typical bit pressure drop)."),
+    "mwd.distance_from_bit": ("MWD distance from bit", "length", "Where the MWD sits: a tool at or below it is a "
+                                                                "warning (blank: not checked)."),
+    "mwd.placement_limit": ("Tool placement limit (from bit)", "length",
+                            "Keep the tool at least this far from the bit (blank: 75 m, typical)."),
     "numerics.element_length": ("Element length", "length",
                                 "Mesh size of the lumped model (blank: λ/80 at the tool's frequency, ≤ the tool's "
                                 "elements)."),
@@ -50,6 +60,16 @@ QUANTITIES = {
                                 "Recompute contact from the instantaneous tension (off in the study)."),
     "numerics.damping": ("Mud damping (blank: from mud)", "damping",
                          "Viscous drag per length; blank derives it from the mud and the annulus."),
+}
+
+# Inputs that take a list (not a number in a unit, so not in QUANTITIES; dashboard/views/pump.py):
+# case key -> (label, placeholder, help).
+LIST_INPUTS = {
+    "bit.nozzles": ("Bit nozzles (32nds of an inch)", "e.g. 3x14 or 14, 14, 12",
+                    "Nozzle sizes; or give the total flow area instead (not both)."),
+    "mwd.pulse_frequency_band": ("MWD telemetry band (Hz)", "e.g. 0.5:3",
+                                 "Low and high frequency the MWD decoder listens to; the tool's frequency and its "
+                                 "harmonics are checked against it."),
 }
 
 # What a driller expects (typical field values, not from a data sheet): outside, an edit is accepted with a

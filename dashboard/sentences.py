@@ -9,7 +9,7 @@ from __future__ import annotations
 import re
 
 from dashboard import units as U
-from dashboard.quantities import QUANTITIES
+from dashboard.quantities import LIST_INPUTS, QUANTITIES
 from engine import wording as engine_wording
 from engine.wording import err_text, number
 
@@ -89,9 +89,10 @@ def for_driller(text: str) -> str:
     what to type instead. (The String tab words 'string[2].od' as its table's row and column itself.)"""
     def key(m):
         k = m.group(1)
-        if k not in QUANTITIES:
+        label = QUANTITIES[k][0] if k in QUANTITIES else LIST_INPUTS[k][0] if k in LIST_INPUTS else None
+        if label is None:
             return m.group(0)
-        return QUANTITIES[k][0] + (":" if m.group(0).endswith(":") else "")
+        return label + (":" if m.group(0).endswith(":") else "")
 
     def exception(m):
         if "Unit" in m.group(1):

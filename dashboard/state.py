@@ -21,6 +21,7 @@ from dashboard.quantities import PLAUSIBLE, QUANTITIES, SWEEPABLE  # noqa: F401 
 from dashboard.sentences import for_driller, recommended_words, shown_value
 from engine import study
 from engine.case import BIT_DEPTH_BOUNDS, SCHEMA, Case, canonical_json, load_case, parse_case, parse_study
+from engine.case.schema import OPTIONAL_SECTIONS
 from engine.errors import InputError
 from engine.wording import number
 
@@ -103,6 +104,8 @@ def value_of(case: Case, key: str):
         section, _, name = key.partition(".")
         if section == "oscillator" and getattr(case, "oscillator", None) is not None and hasattr(case.oscillator, name):
             return getattr(case.oscillator, name)
+        if section in OPTIONAL_SECTIONS and name in SCHEMA[section]:
+            return SCHEMA[section][name][1]  # an optional section's key the case does not give: its default
         raise
     return node
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import panel as pn
 
 from dashboard.forms import QuantityForm, quantity
+from dashboard.views.pump import PumpForm
 
 
 class OperationView(QuantityForm):
@@ -37,15 +38,18 @@ class OperationView(QuantityForm):
         # Where the flow rate is set: the standpipe pressure, the flow-rate window (tool range, pump limits)
         # and, in red, a limit passed (engine.well.pressure.flow_rate_advice).
         self.pressure_note = pn.pane.Markdown("", margin=(0, 10), sizing_mode="stretch_width")
+        self.pump = PumpForm(session)  # the pump's limits, the bit's nozzles and the MWD that the note checks
         session.param.watch(lambda *e: self._show_pressure(), ["case", "units"])
         self._show_pressure()
 
     def _show_pressure(self) -> None:
         from engine.well.pressure import flow_rate_advice
 
+        from dashboard.sentences import for_driller
+
         text, alert = flow_rate_advice(self.session.case, self.session.units)
         self.pressure_note.styles = {"color": "#c0392b"} if alert else {}
-        self.pressure_note.object = text
+        self.pressure_note.object = for_driller(text)  # the inputs by their labels, not the case's keys
 
     def __panel__(self):
         w = self.widget
@@ -58,7 +62,7 @@ class OperationView(QuantityForm):
             pn.pane.Markdown("#### Hole & friction", margin=(0, 10)),
             pair("bit_diameter", "casing_shoe"), pair("friction_cased", "friction_open"),
             pn.pane.Markdown("#### Mud", margin=(0, 10)),
-            pair("mud_density", "flow_rate"), pair("plastic_viscosity", "yield_point"), self.pressure_note,
+            pair("mud_density", "flow_rate"), pair("plastic_viscosity", "yield_point"), self.pressure_note, self.pump,
             pn.pane.Markdown("#### Slide drilling", margin=(0, 10)),
             w("wob"), pair("rop_ref", "wob_ref"), w("wob_threshold"),
             pn.Card(pair("duration", "transient"), pair("element_length", "sample_interval"),

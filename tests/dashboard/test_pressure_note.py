@@ -6,14 +6,15 @@ from dashboard.runs.cache import RESULTS
 
 def test_the_note_follows_the_case_and_turns_red_beyond_the_pump_limit():
     """The study case: a note with the standpipe pressure in bar, not red. A 3000 psi pump (the budget is
-    ~3300 psi) and the catalogue's 6¾ in tool: the note names rig.max_pump_pressure, shows the flow-rate window
+    ~3300 psi) and the catalogue's 6¾ in tool: the note names the pump pressure limit by its label, shows the flow-rate window
     and is red; in field units the figures are in psi and gpm; a 6000 psi pump: no longer red."""
     RESULTS.clear()
     app = App()
     note = app.operation.pressure_note
     assert "Standpipe pressure" in note.object and "bar" in note.object and not note.styles
     assert app.session.update({"rig.max_pump_pressure": "3000 psi", "oscillator.catalogue": "osc-675"})
-    assert "rig.max_pump_pressure" in note.object and "keeps the tool in its range" in note.object
+    assert "Pump pressure limit" in note.object and "keeps the tool in its range" in note.object
+    assert "rig.max_pump_pressure" not in note.object  # the input's label, not the case file's key
     assert note.styles.get("color")
     app.session.units = "field"
     assert "psi" in note.object and "gpm" in note.object
