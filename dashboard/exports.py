@@ -18,6 +18,7 @@ import warnings
 import numpy as np
 import pandas as pd
 
+from dashboard import budget
 from dashboard import units as U
 from dashboard.plots.results import placement, static_profile, sweep_curve, wob_series
 from dashboard.plots.well import string_diagram, trajectory_frame, trajectory_plots
@@ -28,7 +29,8 @@ from engine.errors import InputError
 from engine.wording import err_text, number
 
 PLOTS = {"wob": "WOB time series", "placement": "DETF vs placement", "sweep": "DETF vs parameter",
-         "profile": "Static profile", "trajectory": "Trajectory", "string": "String diagram"}
+         "profile": "Static profile", "trajectory": "Trajectory", "string": "String diagram",
+         "pressure": "Pressure budget"}
 FORMATS = ("png", "svg", "html", "csv")
 _MPL_LOCK = threading.Lock()  # matplotlib's font cache and HoloViews' renderer state are shared
 
@@ -85,6 +87,8 @@ def figure(name: str, session, backend: str = "bokeh"):
         from engine import study
         return string_diagram(study.segments_of(case, True), system, backend,
                               case.oscillator.distance_from_bit)
+    if name == "pressure":
+        return budget.plot(case, system, backend)
     raise InputError(f"unknown plot {name!r} (one of {', '.join(PLOTS)})")
 
 
@@ -214,6 +218,8 @@ def data_frame(name: str, session) -> pd.DataFrame:
         return trajectory_frame(session.trajectory, s, getattr(session, "vs_azimuth", None))
     if name == "string":
         return string_frame(session.case, s)
+    if name == "pressure":
+        return budget.frame(session.case, s)
     raise InputError(f"unknown plot {name!r} (one of {', '.join(PLOTS)})")
 
 
@@ -348,8 +354,9 @@ def _tool_and_td_html(session, calibration=None) -> str:
 def report_html(session, calibration=None) -> bytes:
     """A printable report (A4) a driller files with the plan: a header (well / case name, survey source,
     date, units), the recommendation in words with the tool's MD, inclination and joints above the bit, the
-    placement curve with its legend, the WOB comparison, plan view and vertical section to scale (the
-    extension to the bit dashed), the static T&D profile, the string table and the case's inputs."""
+    placement curve with its legend, the WOB comparison, the tool as it runs and the static T&D, the standpipe
+    pressure budget (table, bar chart, pump / flow-rate / MWD warnings), plan view and vertical section to scale
+    (the extension to the bit dashed), the static T&D profile, the string table and the case's inputs."""
     from engine import study
 
     load_matplotlib()
@@ -439,6 +446,7 @@ hookload held constant).</p>
 <section><h2>WOB with and without the tool (tool {U.shown(case.oscillator.distance_from_bit, 'length', s)} from the bit)</h2>
 {wob_fig}{wob_rows}</section>
 {_tool_and_td_html(session, calibration)}
+{budget.report_html(case, s, _figure)}
 <section><h2>Trajectory: plan view and vertical section (to scale)</h2>{traj_fig}</section>
 <section><h2>Static slack-off profile (soft string)</h2>{profile_fig}</section>
 <section><h2>String from the bit up (tool in place)</h2>
