@@ -48,15 +48,29 @@ def buckling_profile(td, system="si", backend="bokeh", tool_md=None, casing_shoe
     if casing_shoe is not None:
         parts.append(vline(casing_shoe * fl, backend, GREY, "dashed"))
     lengths = td.buckled_lengths
-    # The critical loads are far larger in the lateral than any tension: keep the axis on the string's force.
-    finite = td.tension[np.isfinite(td.tension)]
-    lo, hi = (float(finite.min()), float(finite.max())) if len(finite) else (-1.0, 1.0)
-    pad = 0.15 * (hi - lo or 1.0)
-    title = (f"{td.mode} at WOB {td.wob * ff:.1f} {fu}: helical {lengths['helical'] * fl:.0f} {lu}, "
-             f"sinusoidal {lengths['sinusoidal'] * fl:.0f} {lu}"
-             + (f"; LOCK-UP at {td.lockup_md * fl:.0f} {lu}" if td.locked else ""))
-    return hv.Overlay(parts).opts(**frame_options(backend, title, legend_position="bottom_left", x=md, y=force,
-                                                  ylim=((lo - pad) * ff, (hi + pad) * ff)))
+    lo, hi = force_range(td)
+    length = lambda v: U.shown(v, "length", system)  # noqa: E731  (the quantities' rounding rules)
+    title = (f"{td.mode} at WOB {U.shown(td.wob, 'force', system)}: helical {length(lengths['helical'])}, "
+             f"sinusoidal {length(lengths['sinusoidal'])}"
+             + (f"; LOCK-UP at {length(td.lockup_md)}" if td.locked else ""))
+    # The legend below the axes, in columns: inside (bottom left) it covered the curves of the build section.
+    legend = options(backend, {}, bokeh=dict(legend_position="bottom", legend_cols=3),
+                     mpl=dict(legend_position="bottom", legend_cols=2))
+    return hv.Overlay(parts).opts(**frame_options(backend, title, legend=False, x=md, y=force,
+                                                  ylim=(lo * ff, hi * ff), xlim=(0.0, float(td.md[-1] * fl)))
+                                  ).opts(**legend)
+
+
+def force_range(td, pad: float = 0.05) -> tuple[float, float]:
+    """The axial-force range (N) of the buckling profile: the tension and both critical loads drawn on the
+    compression side (−F_s, −F_h) over the whole string, padded by `pad` of the span. (It once spanned the
+    tension only, −210…300 kN on a horizontal well, and hid the lateral's critical loads, 250–1963 kN.)"""
+    values = np.concatenate([np.asarray(td.tension, float), -np.asarray(td.sinusoidal_load, float),
+                             -np.asarray(td.helical_load, float), [0.0]])
+    values = values[np.isfinite(values)]
+    lo, hi = float(values.min()), float(values.max())
+    span = hi - lo or 1.0
+    return lo - pad * span, hi + pad * span
 
 
 def broomstick_plot(table, measured=None, fitted=None, system="si", backend="bokeh"):

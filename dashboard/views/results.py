@@ -171,15 +171,97 @@ class SweepView(pn.viewable.Viewer):
 
 
 class ProfileView(pn.viewable.Viewer):
-    """Static soft-string tension and contact force along MD (slack-off at the target WOB), linked in MD."""
+    """Static soft-string tension and contact force along MD (slack-off at the target WOB), linked in MD.
+
+    Served, the profile of an edit is computed off the event loop on this view's own `runs.Runner` (the one
+    mechanism the Torque & drag tab's broomstick and fit use: a thread, progress, Cancel): `background` is the
+    session's hook for it. The Torque & drag tab draws the same profile and shows this runner's progress and
+    Cancel too. A profile is one soft-string integration, bounded by the case's limits (bit depth at most
+    20 km, a survey of at most engine.limits.MAX_SURVEY_STATIONS stations: ≈ 30 000 grid points, ≈ 0.3 s), so
+    it takes no compute slot (a Run holding both slots must not hold up an edit's profile)."""
 
     def __init__(self, session, **params):
+        from dashboard.runs.runner import Runner, TabOutbox
+
         super().__init__(**params)
         self.session = session
         self.top = _Live(lambda d: static_profile(**d)[0], self._payload())
         self.bottom = _Live(lambda d: static_profile(**d)[1], self._payload())
+        self.runner = Runner(TabOutbox(self))
+        self.runner.status = PROFILE_READY
+        self._pending = None    # (compute, apply) of the newest edit while an earlier one still computes
+        self._cancelled = None  # (compute, apply) the user cancelled: "Compute again" starts it
+        self.cancel_button = pn.widgets.Button(label="Cancel", color="warning", css_classes=["detf-profile-cancel"],
+                                               disabled=self.runner.param.running.rx.not_(), width=100)
+        self.cancel_button.on_click(lambda e: self.cancel())
+        self.again_button = pn.widgets.Button(label="Compute again", color="primary", disabled=True, width=140,
+                                              css_classes=["detf-profile-again"])
+        self.again_button.on_click(lambda e: self.compute_again())
+        self.runner.param.watch(self._next, "running")
         session.param.watch(self._refresh, ["profile", "units"])
 
+    # ---------------------------------------------------------------- the profile's computation
+    def background(self, compute, apply, blocking: bool = False) -> None:
+        """The session's `background(compute, apply)`: compute() (a static profile) as a job on this view's
+        runner, apply(profile) on the event loop when it is done. The newest edit wins: while an earlier
+        profile computes (≤ 0.3 s; its result is dropped by `apply` as not the current case's), the newest
+        waits and starts when it ends."""
+        self._cancelled = None
+        self.again_button.disabled = True
+        if self.runner.running:
+            self._pending = (compute, apply)
+            return
+        self._submit(compute, apply, blocking)
+
+    def _submit(self, compute, apply, blocking=False) -> None:
+        from dashboard.runs.jobs import Job, stoppable
+
+        def work(progress, cancel):
+            tick = stoppable(progress, cancel)
+            tick(0, 2, "the soft string from the bit to surface")
+            profile = compute()
+            tick(1, 2, "the profile computed, drawing it")  # a Cancel pressed meanwhile drops it here
+            return {"profile": profile, "apply": apply}
+        self._last = (compute, apply)
+        self.runner.wait(1.0)  # a job that has just posted its end may not have returned yet: start refuses then
+        self.runner.start([Job("Static profile", None, work, 0, seconds=1.0)], blocking=blocking)
+
+    def _next(self, *events) -> None:
+        if self.runner.running:
+            return
+        if self.runner.status.startswith("Run cancelled") and self._pending is None:
+            self._cancelled = self._last
+            self.again_button.disabled = False
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            self._submit(*pending)
+
+    def cancel(self) -> None:
+        """Stop the profile under way: the plots keep the previous one (Compute again starts it anew)."""
+        self._pending = None
+        self.runner.cancel()
+
+    def compute_again(self, blocking: bool = False) -> bool:
+        """Start the profile the user cancelled (False if there is none)."""
+        again, self._cancelled = self._cancelled, None
+        self.again_button.disabled = True
+        if again is None:
+            return False
+        self._submit(*again, blocking=blocking)
+        return True
+
+    def show(self, results: dict, case) -> None:
+        """A finished profile job (on the event loop): `apply` publishes it if it is still the current case's."""
+        results["apply"](results["profile"])
+
+    def status_widgets(self, css_class: str):
+        """Progress bar, status and Cancel of the profile's runner (here, and on the Torque & drag tab)."""
+        return [pn.Row(self.cancel_button, self.again_button),
+                pn.indicators.Progress(value=self.runner.param.progress, max=100, sizing_mode="stretch_width",
+                                       height=10),
+                Text(self.runner.param.status.rx.pipe(profile_status).rx.pipe(plain), margin=(0, 10), css_classes=[css_class])]
+
+    # ---------------------------------------------------------------- display
     def _payload(self):
         s = self.session
         c = s.profile_case or s.case  # the case the profile belongs to: its marker and shoe, never another's
@@ -195,5 +277,15 @@ class ProfileView(pn.viewable.Viewer):
         linked = (self.top.dmap + self.bottom.dmap).cols(1)  # one layout: the MD axes zoom together
         return pn.Column(pn.Row(pn.pane.Markdown("#### Static slack-off profile (soft string)", margin=(0, 10)),
                                 pn.HSpacer(), ExportBar("profile", self.session)),
+                         pn.Row(*self.status_widgets("detf-profile-status"), sizing_mode="stretch_width"),
                          pn.pane.HoloViews(linked, sizing_mode="stretch_width", height=540),
                          sizing_mode="stretch_width")
+
+
+PROFILE_READY = "Static profile of the current inputs."
+
+
+def profile_status(text: str) -> str:
+    """The profile runner's status in words for the page: a finished job is "up to date" (the runner words it
+    as a run: "Done in 0.0 s (from cache)", since a profile takes no compute slot)."""
+    return PROFILE_READY if text.startswith("Done in") else text

@@ -44,9 +44,10 @@ class TorqueDragView(pn.viewable.Viewer):
                                                                "cased and open hole": "friction_cased,friction_open"},
                               doc="Which friction factors the calibration fits.")
 
-    def __init__(self, session, **params):
+    def __init__(self, session, profile=None, **params):
         super().__init__(**params)
         self.session = session
+        self.profile_view = profile  # views.results.ProfileView: the profile's runner (progress, Cancel), if given
         self.chart = None        # broomstick table (SI)
         self.measured = None     # engine.readers.hookloads.Measured
         self.fit = None          # engine.td.calibrate.Calibration
@@ -74,6 +75,12 @@ class TorqueDragView(pn.viewable.Viewer):
         self.limits_button = pn.widgets.Button(label="Lock-up limits", color="primary")
         self.limits_button.on_click(lambda e: self.lockup())
         self.use_button.on_click(lambda e: self.use_fit())
+        # The bit-depth step in the display unit (the parameter stays SI): relabelled and re-shown on a unit
+        # switch, by the length's rounding rule; a typed value is converted back.
+        self.step_box = pn.widgets.FloatInput(css_classes=["detf-td-step"], sizing_mode="stretch_width")
+        self._show_step()
+        self.step_box.param.watch(self._step_typed, "value")
+        self.param.watch(lambda e: self._show_step(), "step")
         self.runner = Runner(TabOutbox(self))
         self.runner.status = "Ready: Draw broomstick, or upload hookloads and Fit friction."
         for b in (self.draw_button, self.fit_button, self.limits_button):
@@ -87,6 +94,7 @@ class TorqueDragView(pn.viewable.Viewer):
         session.param.watch(self._refresh, ["profile", "units"])
         session.param.watch(self._stale, ["case"])
         session.param.watch(self._new_well, ["case_changed"])
+        session.param.watch(self._units, ["units"])
 
     # ---------------------------------------------------------------- actions
     def _frictions(self):
@@ -149,6 +157,28 @@ class TorqueDragView(pn.viewable.Viewer):
             return False
         self._measured_read(filename, measured)
         return True
+
+    def _show_step(self) -> None:
+        system = self.session.units
+        lo, hi = (U.to_display(b, "length", system) for b in self.param.step.bounds)
+        shown = round(U.to_display(self.step, "length", system), U.decimals("length", system))
+        self._step_shown = shown
+        self.step_box.param.update(label=U.with_unit("Bit-depth step", "length", system), value=shown,
+                                   start=round(lo, 1), end=round(hi, 1), step=round(U.to_display(10.0, "length",
+                                                                                                 system), 1))
+
+    def _step_typed(self, event) -> None:
+        if event.new is None or event.new == self._step_shown:
+            return  # blank, or our own redraw
+        si = U.from_display(float(event.new), "length", self.session.units)
+        lo, hi = self.param.step.bounds
+        if not lo - 1e-6 <= si <= hi + 1e-6:
+            self.session.notify("danger", f"Not applied: Bit-depth step: {U.shown(si, 'length', self.session.units)} "
+                                          f"is outside {U.shown(lo, 'length', self.session.units)} to "
+                                          f"{U.shown(hi, 'length', self.session.units)}; the step is kept.")
+            self._show_step()
+            return
+        self.step = min(hi, max(lo, si))
 
     def _on_upload(self, event):
         from engine.readers.hookloads import read_measured
@@ -219,15 +249,17 @@ class TorqueDragView(pn.viewable.Viewer):
                 return
             self._show_fit(results["fit"], results["fitted"])
 
-    def _show_fit(self, fit, fitted) -> None:
-        self.fit, self.fitted = fit, fitted
-        fu = U.label("force", self.session.units)
+    def _fit_words(self) -> str:
+        """The fit in words, its RMS residual in the display unit (re-shown on a unit switch)."""
+        fit = self.fit
         values = ", ".join(f"{k.replace('friction_', 'μ ')} = {v:.3f} ± {fit.errors[k]:.3f}"
                            for k, v in fit.values.items())
-        self.fit_text.object = plain(f"Fit: {values}; RMS residual "
-                                     f"{U.to_display(fit.rms, 'force', self.session.units):.2f} {fu} over "
-                                     f"{len(fit.residual)} points."
-                                     + "".join(f" Warning: {w}." for w in fit.warnings))
+        return plain(f"Fit: {values}; RMS residual {U.shown(fit.rms, 'force', self.session.units)} over "
+                     f"{len(fit.residual)} points." + "".join(f" Warning: {w}." for w in fit.warnings))
+
+    def _show_fit(self, fit, fitted) -> None:
+        self.fit, self.fitted = fit, fitted
+        self.fit_text.object = self._fit_words()
         if fit.warnings:
             self.session.notify("warning", f"Fitted, but: {'; '.join(fit.warnings)}.")
         self.use_button.disabled = False
@@ -262,31 +294,40 @@ class TorqueDragView(pn.viewable.Viewer):
         td, system = self.session.profile, self.session.units
         if td is None or td.helical_load is None:
             return ""
-        fl, lu = U.factor("length", system), U.label("length", system)
-        ff, fu = U.factor("force", system), U.label("force", system)
-        rows = [f"- {state} from {a * fl:.0f} to {b * fl:.0f} {lu}" for a, b, state in td.intervals] or ["- none"]
-        margin = "lock-up" if td.locked else f"{td.helical_margin * ff:.1f} {fu}"
+        length = lambda v: U.shown(v, "length", system)  # noqa: E731  (the length's rounding rule)
+        rows = [f"- {state} from {U.fmt_number(U.to_display(a, 'length', system), decimals=U.decimals('length', system))}"
+                f" to {length(b)}" for a, b, state in td.intervals] or ["- none"]
+        margin = "lock-up" if td.locked else U.shown(td.helical_margin, "force", system)
         mode = "on" if td.helical_contact else "off (numerics.helical_contact)"
         return ("**Buckled intervals** (static slack-off at the target WOB)\n\n" + "\n".join(rows)
                 + f"\n\nSmallest margin to helical buckling: {margin}. Helical contact force in T&D and the "
-                  f"dynamics: {mode}.\n\n" + self._limits_text(ff, fu))
+                  f"dynamics: {mode}.\n\n" + self._limits_text(system))
 
-    def _limits_text(self, ff, fu):
-        """Both lock-up limits (and what helical contact would change), once computed for this case."""
+    def _limits_text(self, system):
+        """Both lock-up limits (and what helical contact would change), once computed for this case, in the
+        display units by their rounding rule (the engine's reason quotes a lock-up MD in m: re-shown)."""
         if self.limits is None:
             return ("**Lock-up limits**: press *Lock-up limits* (highest reachable WOB, and where dWOB/dS falls "
                     "below 0.1).")
+        import re
+
+        force = lambda v: U.shown(v, "force", system)  # noqa: E731
+        delta = lambda v: ("+" if v >= 0 else "") + force(v)  # noqa: E731
+
+        def reason(text):
+            return re.sub(r"MD (\d+(?:\.\d+)?) m\b", lambda m: f"MD {U.shown(float(m.group(1)), 'length', system)}",
+                          text)
         lim, on, off = self.limits
-        text = (f"**Lock-up limits** (sliding in): highest reachable WOB {lim.wob_max * ff:.1f} {fu} "
-                f"({lim.max_reason}); "
-                f"WOB where dWOB/dS falls below {lim.threshold:g} (a project choice) {lim.wob_practical * ff:.1f} {fu} "
-                f"({lim.practical_reason}).")
+        text = (f"**Lock-up limits** (sliding in): highest reachable WOB {force(lim.wob_max)} "
+                f"({reason(lim.max_reason)}); "
+                f"WOB where dWOB/dS falls below {lim.threshold:g} (a project choice) {force(lim.wob_practical)} "
+                f"({reason(lim.practical_reason)}).")
         h = lim.with_helical
         if h is not None:
-            text += (f" With the helical contact on (off here): hookload {on * ff:.1f} {fu} ({(on - off) * ff:+.1f}), "
-                     f"highest reachable WOB {h.wob_max * ff:.1f} {fu} ({(h.wob_max - lim.wob_max) * ff:+.1f}), "
-                     f"dWOB/dS below {h.threshold:g} from {h.wob_practical * ff:.1f} {fu} "
-                     f"({(h.wob_practical - lim.wob_practical) * ff:+.1f}).")
+            text += (f" With the helical contact on (off here): hookload {force(on)} ({delta(on - off)}), "
+                     f"highest reachable WOB {force(h.wob_max)} ({delta(h.wob_max - lim.wob_max)}), "
+                     f"dWOB/dS below {h.threshold:g} from {force(h.wob_practical)} "
+                     f"({delta(h.wob_practical - lim.wob_practical)}).")
         return text
 
     def _redraw(self):
@@ -299,6 +340,12 @@ class TorqueDragView(pn.viewable.Viewer):
             self._behind = False
             self._refresh()
             self._redraw()
+
+    def _units(self, *events) -> None:
+        """A unit switch: the step box and the fit's words in the new units (drawn or not: they are text)."""
+        self._show_step()
+        if self.fit is not None:
+            self.fit_text.object = self._fit_words()
 
     def _refresh(self, *events):
         if not self._on_screen:
@@ -363,7 +410,7 @@ class TorqueDragView(pn.viewable.Viewer):
             pn.pane.Markdown("#### Broomstick", margin=(0, 10)),
             pn.widgets.TextInput.from_param(self.param.frictions, name="Open-hole friction factors",
                                             css_classes=["detf-td-frictions"]),
-            pn.widgets.FloatInput.from_param(self.param.step, name="Bit-depth step (m)", css_classes=["detf-td-step"]),
+            self.step_box,
             self.draw_button,
             pn.layout.Divider(),
             pn.pane.Markdown("#### Lock-up limits (sliding in)", margin=(0, 10)), self.limits_button,
@@ -379,6 +426,9 @@ class TorqueDragView(pn.viewable.Viewer):
             width=380)
         plots_col = pn.Column(
             pn.Row(pn.pane.Markdown("#### Buckling along the string", margin=(0, 10)), pn.HSpacer(),
-                   ViewExportBar("buckling", self, TD_PLOTS)), self.profile_live.pane, self.summary,
+                   ViewExportBar("buckling", self, TD_PLOTS)),
+            *([] if self.profile_view is None else
+              [pn.Row(*self.profile_view.status_widgets("detf-td-profile-status"), sizing_mode="stretch_width")]),
+            self.profile_live.pane, self.summary,
             pn.Row(pn.HSpacer(), ViewExportBar("broomstick", self, TD_PLOTS)), self.broom_pane, sizing_mode="stretch_width")
         return pn.Row(controls, plots_col, sizing_mode="stretch_width")

@@ -72,6 +72,7 @@ def test_lockup_limits_name_both_limits_and_what_helical_contact_would_change(ap
     """Lock-up limits (a job on the tab's runner): the summary names the highest reachable WOB and the WOB where
     dWOB/dS falls below 0.1, and, the study's helical contact being off, both with it on and by how much — the
     engine's own figures (engine.td.wob_transfer.lockup_limits)."""
+    from dashboard.units import shown
     from engine.td import wob_transfer
 
     view = app.torque_drag
@@ -79,8 +80,10 @@ def test_lockup_limits_name_both_limits_and_what_helical_contact_would_change(ap
     assert view.lockup(blocking=True)
     expected = wob_transfer.lockup_limits(app.session.case)
     text = view.summary.object
-    assert f"highest reachable WOB {expected.wob_max / 1e3:.1f} kN" in text
-    assert f"falls below 0.1 (a project choice) {expected.wob_practical / 1e3:.1f} kN" in text
+    kn = lambda v: shown(v, "force", "si")  # noqa: E731  (the force's rounding rule, kN to 0.01)
+    assert f"highest reachable WOB {kn(expected.wob_max)}" in text
+    assert f"falls below 0.1 (a project choice) {kn(expected.wob_practical)}" in text
     on = expected.with_helical
-    assert f"highest reachable WOB {on.wob_max / 1e3:.1f} kN ({(on.wob_max - expected.wob_max) / 1e3:+.1f})" in text
-    assert f"from {on.wob_practical / 1e3:.1f} kN" in text and "hookload " in text
+    d = on.wob_max - expected.wob_max
+    assert f"highest reachable WOB {kn(on.wob_max)} ({'+' if d >= 0 else ''}{kn(d)})" in text
+    assert f"from {kn(on.wob_practical)}" in text and "hookload " in text
