@@ -13,11 +13,10 @@ import io
 import panel as pn
 
 from dashboard import exports, panel_fix, uploads
-from dashboard.common import Note, OffLoop
+from dashboard.common import Note, Text
 from dashboard.forms import install_typing_guard
 from dashboard.runs.jobs import detf_job, sweep_job, sweeps_job
 from dashboard.runs.runner import Runner, warm_up_in_background
-from dashboard.runs.status import batched, progress_line
 from dashboard.state import QUANTITIES, SWEEPABLE, Session, read_case_upload
 from dashboard.sweep_settings import SweepSettings
 from dashboard.text import plain, quote
@@ -80,8 +79,7 @@ class App(pn.viewable.Viewer):
             callback=self._case_file, filename="detf_case.json", label="Save case (JSON)",
             color="default", sizing_mode="stretch_width", css_classes=["detf-save-case"])
         self.report_download = pn.widgets.FileDownload(
-            callback=OffLoop(s, self._report, label="Report"), filename="detf_report.html",  # made off the loop
-            label="One-page report (HTML)",
+            callback=self._report, filename="detf_report.html", label="One-page report (HTML)",
             color="success", sizing_mode="stretch_width")
         self.reset_button = pn.widgets.Button(label="Back to the study case", color="light",
                                               sizing_mode="stretch_width")
@@ -123,16 +121,9 @@ class App(pn.viewable.Viewer):
         label = f"{QUANTITIES[sweep['key']][0]} sweep"
         return self.runner.start([sweep_job(self.session.case, sweep, "sweep", label)], blocking=blocking)
 
-    def set_units(self, system: str) -> None:
-        """The SI/field switch: every view's changes in one message and one walk of the document (`batched`)."""
-        if system != self.session.units:
-            with batched():
-                self.session.units = system
-
     def reset(self) -> None:
         """Back to the study case: nothing of the well before stays (`Session.case_changed`)."""
-        with batched():
-            self.session.reset_to_study()
+        self.session.reset_to_study()
 
     def _on_case_changed(self, event) -> None:
         """Another well: a run still going was for the old one, and its results must not land on the new one."""
@@ -146,14 +137,10 @@ class App(pn.viewable.Viewer):
             name = name or "case.json"
             # Read and checked in a worker thread (a case of 10 MB is seconds of parsing), applied on the loop.
             uploads.off_loop(lambda data=data, name=name: read_case_upload(data, name),
-                             lambda read, data=data, name=name: self._open_case(data, name, read),
-                             lambda exc, data=data, name=name: self._open_case(data, name, exc))
+                             lambda read, data=data, name=name: self.session.load_case_bytes(data, name, read),
+                             lambda exc, data=data, name=name: self.session.load_case_bytes(data, name, exc))
         if event.new:
             event.obj.value = {}  # nothing of the upload kept in the widget
-
-    def _open_case(self, data, name, read) -> None:
-        with batched():  # a new well redraws every view: one message, one walk of the document
-            self.session.load_case_bytes(data, name, read)
 
     def _case_too_large(self, name, size):
         self.session.notify("danger", f"Case {quote(name, 80)!r} not opened: more than "
@@ -185,18 +172,18 @@ class App(pn.viewable.Viewer):
     # ------------------------------------------------------------------ layout
     def sidebar(self):
         s, r = self.session, self.runner
-        units = pn.widgets.RadioButtonGroup(options={"SI (m, kN)": "si", "Field (ft, klbf)": "field"},
-                                            value=s.units, color="primary", variant="outline",
-                                            sizing_mode="stretch_width", name="Units")
-        units.param.watch(lambda e: self.set_units(e.new), "value")
-        s.param.watch(lambda e: setattr(units, "value", e.new), "units")
+        units = pn.widgets.RadioButtonGroup.from_param(s.param.units, options={"SI (m, kN)": "si",
+                                                                                "Field (ft, klbf)": "field"},
+                                                       color="primary", variant="outline",
+                                                       sizing_mode="stretch_width", name="Units")
         return [
             pn.pane.Markdown("**Units**", margin=(0, 10)), units,
             pn.Row(self.run_button, self.cancel_button, sizing_mode="stretch_width"),
-            # One pane for the bar and the status text: a progress report is one Bokeh change, not two
-            # (`runs.status`); a Text: a plain Markdown pane re-sent its stylesheets with every report.
-            progress_line(r, sizing_mode="stretch_width", margin=(0, 10), name="status",
-                          css_classes=["detf-run-status"]),
+            pn.indicators.Progress(value=r.param.progress, max=100, sizing_mode="stretch_width", height=16,
+                                   bar_color="primary"),
+            # Text: the status changes with every progress report, of every session; a plain Markdown pane
+            # re-sent its stylesheets each time (a whole-document walk in Bokeh on the shared event loop).
+            Text(r.param.status.rx.pipe(plain), sizing_mode="stretch_width", margin=(0, 10), name="status"),
             pn.layout.Divider(),
             pn.pane.Markdown("**Case file** (the engine's JSON)", margin=(0, 10)),
             self.case_download, self.case_upload, self.reset_button,
