@@ -144,9 +144,13 @@ def _quantity(value: str, key: str):
     ureg = registry()
     try:
         return ureg.Quantity(text)
-    except Exception as exc:  # pint raises several unrelated types for bad text
-        raise InputError(f"{key}: cannot read {shorten(value)!r} as a quantity ({exc.__class__.__name__})",
-                         key=key) from None
+    except pint.UndefinedUnitError as exc:
+        unit = shorten(str(getattr(exc, "unit_names", None) or "").strip("()',") or value)
+        raise InputError(f"{key}: cannot read {shorten(value)!r} as a quantity: {unit!r} is not a unit known here "
+                         f"(e.g. '60.5 kN', '13.5 klbf', '8500 ft')", key=key) from None
+    except Exception:  # pint raises several unrelated types for bad text; none of their names helps a driller
+        raise InputError(f"{key}: cannot read {shorten(value)!r} as a quantity: expected a number then a unit, "
+                         f"e.g. '60.5 kN'", key=key) from None
 
 
 _JSON_NAME = {list: "list", dict: "object", type(None): "null"}

@@ -77,6 +77,9 @@ def test_placement_sweep_gives_quarter_wave_lines_and_recommendation():
     (["sweep", STUDY_CASE, "--param", "oscillator.frequency", "--values", "20:10:1"], "STOP >= START"),
     (["sweep", STUDY_CASE, "--param", "string.1.joints", "--values", "10 m,20 m"], "'10 m' is not a plain number"),
     (["simulate", STUDY_CASE, "--set", "numerics.duration=10.05s"], "numerics.duration: only 10 samples"),
+    # A unit typo: what is wrong in words, not pint's exception name ("(UndefinedUnitError)").
+    (["td", STUDY_CASE, "--set", "drilling.wob=60 kilonewtonz"], "'kilonewtonz' is not a unit known here"),
+    (["rigdata", STUDY_CASE, "--log", "x.csv", "--rpm-rotating", "abc"], "'abc' is not a unit known here"),
 ])
 def test_bad_input_exits_2_with_one_line(args, message):
     """Bad input: exit code 2, a one-line message naming the problem on stderr, no traceback, nothing on stdout."""
