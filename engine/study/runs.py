@@ -94,7 +94,7 @@ def tool_hookload(case: Case, baseline: Run | None = None) -> float | None:
 def check_runs(runs, cancel=None, keep: float = 0.0) -> dict:
     """Refuse a set of runs before any of them starts if one is above `engine.limits` (mesh nodes, node-steps,
     samples, memory), with the message naming the limit and the input. `runs`: (case, with_tool, hookload in N
-    or None) for each run, as the runner will make it.
+    or None[, mesh points]) for each run, as the runner will make it.
 
     Each distinct run's model is built now, as the runner builds it, which checks it the same way
     (`engine.transient.setup.build_model`: `limits.check_mesh`, `limits.check_run`): about 10 ms a run on the
@@ -103,18 +103,19 @@ def check_runs(runs, cancel=None, keep: float = 0.0) -> dict:
     case), and one batch of a sweep was refused while the others went on computing. A coarse companion (half
     the nodes, at least the time step) costs less than its run in every limit and is not checked apart.
     Setting `cancel` (a threading.Event) raises Cancelled between runs. Returns the models built, by
-    (id(case), with_tool, hookload), as long as their arrays stay within `keep` bytes, so a caller in this
+    (id(case), with_tool, hookload, mesh points), as long as their arrays stay within `keep` bytes, so a caller in this
     process can hand each to its run (`RunRequest.model`) instead of building it twice (≈ 20 ms a model on
     the study case, about what the kernel takes for a settled tool run's 13 s; 0.12 MB a model: an
     uncertainty study's thousand hold 120 MB until their runs start)."""
     seen, kept, held = set(), {}, 0
-    for case, with_tool, hookload in runs:
+    for case, with_tool, hookload, *points in runs:
         if cancel is not None and cancel.is_set():
             raise Cancelled()
-        key = (id(case), bool(with_tool), hookload)  # the same case object twice: one check (`runs` holds them)
+        points = tuple(points[0]) if points else ()
+        key = (id(case), bool(with_tool), hookload, points)  # the same case twice: one check (`runs` holds them)
         if key not in seen:
             seen.add(key)
-            model = build_model(case, with_tool, hookload=hookload)
+            model = build_model(case, with_tool, hookload=hookload, mesh_points=points)
             size = sum(a.nbytes for a in vars(model).values() if isinstance(a, np.ndarray))
             if held + size <= keep:
                 kept[key], held = model, held + size

@@ -26,7 +26,8 @@ from engine.study.results import Batch, Detf, Sweep
 from engine.study.runs import baseline_key, check_runs, expected_duration, tool_hookload
 from engine.transient import runner
 from engine.well.mwd import placement_limit
-from engine.transient.setup import build_model, element_length
+from engine.transient.setup import build_model, element_length, tool_points
+from engine.transient.shared import SHARED_MIN_RUNS
 
 BATCHES_PER_WORKER = 4  # see detf_runs
 # Bytes of models the limit checks may hand to their runs (runs.check_runs): the README's uncertainty study
@@ -90,32 +91,48 @@ def detf_runs(cases: list[Case], executor=None, progress=None, cancel=None, base
         if have[bk] is None and bk not in needed:
             needed[bk] = c
     # Requests in groups: each needed baseline with the tool runs that use it (they step together).
+    if executor is None:
+        executor = LocalThreads(workers)
+    n_workers = getattr(executor, "workers", None) or os.cpu_count() or 1
+    # The shared-mesh kernel pays from SHARED_MIN_RUNS runs in a batch: with enough runs for that on every
+    # worker, the batches are that big, and the tool runs of each baseline's group (SHARED_MIN_RUNS of them
+    # at least) are given one mesh, the union of their tool nodes (`engine.transient.shared`).
+    n_runs = len(cases) + len(needed)
+    share = n_runs >= (SHARED_MIN_RUNS + 2) * n_workers
+    # (room for a baseline beside the shared runs: it has a mesh of its own)
+    parts = max(n_workers, min(n_workers * BATCHES_PER_WORKER, n_runs // (SHARED_MIN_RUNS + 2))) if share else \
+        n_workers * BATCHES_PER_WORKER
+    points = {}
+    if share:
+        for bk, c in zip(keys, cases):
+            points.setdefault(bk, set()).update(tool_points(c))
+        counts = {bk: keys.count(bk) for bk in points}
+        points = {bk: tuple(sorted(p)) for bk, p in points.items() if counts[bk] >= SHARED_MIN_RUNS}
     groups = {bk: [runner.RunRequest(c.document, False, ("baseline", bk), companion=True,
                                      diagnostics=baseline_diagnostics is True or bk in (baseline_diagnostics or ()))]
               for bk, c in needed.items()}
     loose = []
     for i, (bk, c) in enumerate(zip(keys, cases)):
         r = runner.RunRequest(c.document, True, ("tool", i), companion=error_estimate,
-                              hookload=tool_hookload(c, have[bk]))
+                              hookload=tool_hookload(c, have[bk]), mesh_points=points.get(bk, ()))
         groups[bk].append(r) if bk in groups else loose.append([r])
     # Every run is checked against the limits here, before any batch starts: the batches run apart (threads,
     # a cluster), and one refused inside a batch would leave the others computing.
     def case_of(r):
         return needed[r.tag[1]] if r.tag[0] == "baseline" else cases[r.tag[1]]
 
-    if executor is None:
-        executor = LocalThreads(workers)
     # In this process the runner can take callbacks (per-run results, seconds as simulated, cancel inside a
     # batch); an executor elsewhere (dask) gets the plain function and reports per batch.
     in_process = bool(getattr(executor, "in_process", False))
-    models = check_runs([(case_of(r), r.with_tool, r.hookload) for g in list(groups.values()) + loose for r in g],
+    models = check_runs([(case_of(r), r.with_tool, r.hookload, r.mesh_points)
+                         for g in list(groups.values()) + loose for r in g],
                         cancel, keep=KEEP_MODEL_BYTES if in_process else 0)
     if in_process:  # each run takes the model its check built (one request per model: see RunRequest.model)
-        groups = {bk: [replace(r, model=models.pop((id(case_of(r)), r.with_tool, r.hookload), None)) for r in g]
-                  for bk, g in groups.items()}
-        loose = [[replace(r, model=models.pop((id(case_of(r)), r.with_tool, r.hookload), None)) for r in g]
-                 for g in loose]
-    n_workers = getattr(executor, "workers", None) or os.cpu_count() or 1
+        def built(r):
+            return replace(r, model=models.pop((id(case_of(r)), r.with_tool, r.hookload, r.mesh_points), None))
+
+        groups = {bk: [built(r) for r in g] for bk, g in groups.items()}
+        loose = [[built(r) for r in g] for g in loose]
     costs = {("baseline", bk): run_cost(c, True) for bk, c in needed.items()}
     costs.update({("tool", i): run_cost(c, error_estimate, True) for i, c in enumerate(cases)})
     # More batches than workers, costliest first (longest-processing-time order), pulled by the workers as
@@ -124,7 +141,7 @@ def detf_runs(cases: list[Case], executor=None, progress=None, cancel=None, base
     def cost(r):
         return costs[r.tag]
 
-    batches = sorted(split_batches(list(groups.values()) + loose, n_workers * BATCHES_PER_WORKER, cost),
+    batches = sorted(split_batches(list(groups.values()) + loose, parts, cost),
                      key=lambda b: -sum(cost(r) for r in b))
     expected = {r.tag: expected_duration(case_of(r), r.with_tool) for b in batches for r in b}
     total_runs = len(expected)

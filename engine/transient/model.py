@@ -135,13 +135,25 @@ def element_length_for(requested: float | None, pipe_segments: tuple[Segment, ..
 
 
 def node_distances(segments: tuple[Segment, ...], bit_depth: float, element_length: float,
-                   singles: tuple[tuple[float, float], ...] = ()) -> np.ndarray:
+                   singles: tuple[tuple[float, float], ...] = (), mesh_points: tuple[float, ...] = ()) -> np.ndarray:
     """Node positions as distances from the bit (ascending, 0 ... bit_depth).
 
     Each interval (lo, hi) in `singles` is meshed as one element with both ends nodes: the shock tool (its
     spring) and the pulser body (rigid at these frequencies; meshing it finer would only shrink the time step).
+    `mesh_points` (distances from the bit, m) are nodes too, so that runs that differ only in where their
+    tool sits can share one mesh (the union of their tool nodes: `engine.transient.shared`); a point inside
+    one of this run's singles, or nearer than half an element to one of its required nodes (a sliver), is
+    left out (that run then has a mesh of its own).
     """
-    req = sorted(set([0.0, bit_depth, *(x for pair in singles for x in pair)]))
+    own = set([0.0, bit_depth, *(x for pair in singles for x in pair)])
+    req = set(own)
+    for x in sorted(set(mesh_points) - req):
+        if (0.0 < x < bit_depth and not any(lo < x < hi for lo, hi in singles)
+                and min(abs(x - y) for y in req) >= 0.5 * element_length):
+            req.add(x)
+    extra = req - own
+    longest_single = max((hi - lo for lo, hi in singles), default=0.0)
+    req = sorted(req)
     optional = [s.bottom for s in segments[1:]]
     keep = list(req)
     for b in optional:
@@ -152,7 +164,9 @@ def node_distances(segments: tuple[Segment, ...], bit_depth: float, element_leng
     pieces = [keep[:1]]
     for a, b in zip(keep[:-1], keep[1:]):
         n = max(1, int(math.ceil((b - a) / element_length - 1e-9)))
-        if (a, b) in singles:
+        if (a, b) in singles or ((a in extra or b in extra) and b - a <= longest_single + 1e-9):
+            # (an interval at a shared mesh point no longer than the tool's own elements is one element too:
+            # it is another run's tool, which would otherwise be cut into slivers that shrink the time step)
             n = 1
         pieces.append(np.linspace(a, b, n + 1)[1:])
     return np.concatenate(pieces)
@@ -168,7 +182,7 @@ def assemble(segments, bit_depth, trajectory, static: TorqueDrag, mu_cased, mu_o
              buoyancy_factor, damping_per_length, oscillator: Oscillator | None, wob, wob_th, c_rop,
              element_length, time_step_safety=0.9, fixed_bit=False, update_contact=False,
              tool_active=True, plastic_viscosity=0.0, hole_diameter=0.2159, notes=(), static_friction_ratio=1.0,
-             pump_open_force=0.0) -> Model:
+             pump_open_force=0.0, mesh_points=()) -> Model:
     """Build the `Model` for one run. `static` is the slack-off soft-string solution for the same segments.
 
     element_length (m) is used as given: choose it with `element_length_for` (as
@@ -181,6 +195,7 @@ def assemble(segments, bit_depth, trajectory, static: TorqueDrag, mu_cased, mu_o
     static_friction_ratio: μ_s/μ_k (a node at rest is held by ratio × its kinetic capacity).
     pump_open_force (N): the mean pump-open force of the tool, a constant pair across the shock tool (+ down
     on its lower node, − on its upper node), in the static state and in the run's loads alike.
+    mesh_points: further nodes (distances from the bit, m; `node_distances`).
     """
     notes = list(notes)
     if oscillator is not None:
@@ -189,7 +204,7 @@ def assemble(segments, bit_depth, trajectory, static: TorqueDrag, mu_cased, mu_o
             singles += ((oscillator.distance_from_bit, oscillator.pulser_distance),)
     else:
         singles = ()
-    dist = node_distances(segments, bit_depth, element_length, singles)
+    dist = node_distances(segments, bit_depth, element_length, singles, mesh_points)
     md = bit_depth - dist[::-1]  # surface first
     n = len(md) - 1
     edges_md, lin_mass, compliance, od = profile_arrays(segments)

@@ -60,7 +60,8 @@ import numpy as np
 from engine.case import FIXED_TRANSIENT, parse_case
 from engine.transient.run import Cancelled, Run, friction_record
 from engine.transient.setup import build_model, tool_md
-from engine.transient.steppers import BatchGroup, Job, SingleRun
+from engine.transient import shared
+from engine.transient.steppers import Job, SingleRun
 
 CHECK_SECONDS = 0.5  # simulated time between accuracy checks / cancel checks / progress reports
 MSER_BLOCK_SECONDS = 0.25  # block length of the means the transient detection looks at
@@ -82,7 +83,10 @@ class RunRequest:
     (a run long enough for its snapshots); `Run.transient` is then the transient as stated, where a case's
     fixed run reports the samples it cut (cut × sample interval).
     `snapshot_times` (s): keep the node fields (md, velocity, tension) at these times in `Run.snapshots`; such
-    a run takes the single-run kernel, whose arrays are the run's own."""
+    a run takes the single-run kernel, whose arrays are the run's own.
+    `mesh_points`: further nodes of the run's mesh, distances from the bit (m): a sweep gives its tool runs the
+    union of their tool nodes, so that they share one mesh and step in the shared-mesh kernel
+    (`engine.transient.shared`)."""
 
     document: dict
     with_tool: bool
@@ -92,6 +96,7 @@ class RunRequest:
     diagnostics: bool = False
     length: tuple[float, float] | None = None
     snapshot_times: tuple[float, ...] = ()
+    mesh_points: tuple[float, ...] = ()
     # The run's model as `setup.build_model(case, with_tool, hookload=hookload)` gives it, when the caller has
     # built it already (the study's limit checks do, in this process): the runner then does not build it
     # again. Left None for a request that goes to another process. Used by one run only (a single-run
@@ -150,11 +155,12 @@ def correlated_error(x: np.ndarray, blocks: int) -> tuple[float, float]:
     return mean, err * math.sqrt((1.0 + rho) / (1.0 - rho))
 
 
-def planned_model(case, with_tool, coarsen=1.0, hookload=None, built=None):
+def planned_model(case, with_tool, coarsen=1.0, hookload=None, built=None, mesh_points=()):
     """The model a run of `case` steps (`setup.build_model`, or `built` if the caller has that model) and its
     steps per sample: the model's time step shortened to a whole number of steps per sample interval, so
     that sample times are exact."""
-    model = built if built is not None else build_model(case, with_tool, coarsen=coarsen, hookload=hookload)
+    model = built if built is not None else build_model(case, with_tool, coarsen=coarsen, hookload=hookload,
+                                                        mesh_points=mesh_points)
     n = case.numerics
     sps = max(1, math.ceil(n.sample_interval / model.dt))
     dt = n.sample_interval / sps  # a whole number of steps per sample: exact sample times
@@ -239,7 +245,8 @@ def run_batch(requests, progress=None, cancel=None, on_run=None) -> list:
             groups.append(SingleRun(job, job.model.dt, job.steps_per_sample))
         else:
             by_key.setdefault((job.case.numerics.sample_interval, job.steps_per_sample, job.model.dt), []).append(job)
-    groups += [BatchGroup(js, key[2], key[1]) for key, js in by_key.items()]
+    for key, js in by_key.items():
+        groups += shared.groups(js, key[2], key[1])
     results = [None] * len(requests)
     # All runs start together and advance to the same sample count, so every accuracy check sees the same
     # count in every group. The step between checks is CHECK_SECONDS (less where a fixed run ends sooner, or a
@@ -293,7 +300,8 @@ def _job(index: int, request: RunRequest, case) -> Job:
         fixed, duration = n.fixed, (n.duration if n.fixed else n.max_duration)
         transient = n.transient if n.transient is not None else FIXED_TRANSIENT
     n_max = int(round(duration / si))
-    model, sps = planned_model(case, request.with_tool, hookload=request.hookload, built=request.model)
+    model, sps = planned_model(case, request.with_tool, hookload=request.hookload, built=request.model,
+                               mesh_points=request.mesh_points)
     job = Job(index, case, model, request.with_tool, None, n_max, fixed, diagnostics=request.diagnostics,
               steps_per_sample=sps, snapshot_at=frozenset(min(n_max, int(round(t / si)))
                                                           for t in request.snapshot_times))

@@ -2,7 +2,7 @@
 buoyancy, its static soft-string profile (`torque_drag`), the mesh, and `build_model`, which starts a run in
 the static slack-off state at the target WOB after checking it against `engine.limits`.
 
-    build_model(case, with_tool=True, coarsen=1.0, hookload=None) -> Model
+    build_model(case, with_tool=True, coarsen=1.0, hookload=None, mesh_points=()) -> Model
     torque_drag(case, mode="slackoff", wob=None) -> TorqueDrag
 
 It sits below the runner (which builds every run's model here) and the study (which re-exports it).
@@ -43,6 +43,12 @@ def tool_md(case: Case) -> tuple[float, float]:
     return (case.bit_depth - o.distance_from_bit - o.length, case.bit_depth - o.distance_from_bit)
 
 
+def tool_points(case: Case) -> tuple[float, float, float]:
+    """The distances from the bit (m) of the tool's nodes: its bottom, the pulser's top, its top."""
+    o = case.oscillator
+    return (o.distance_from_bit, o.pulser_distance, o.distance_from_bit + o.length)
+
+
 def torque_drag(case: Case, mode: str = "slackoff", wob: float | None = None, with_tool: bool = True,
                 max_step: float = 1.0) -> TorqueDrag:
     """Static soft-string profile of the case (tool in place by default). wob in N; default the case's WOB
@@ -56,7 +62,8 @@ def torque_drag(case: Case, mode: str = "slackoff", wob: float | None = None, wi
                        **_pump_open_pair(case, with_tool))
 
 
-def build_model(case: Case, with_tool: bool = True, coarsen: float = 1.0, hookload: float | None = None) -> Model:
+def build_model(case: Case, with_tool: bool = True, coarsen: float = 1.0, hookload: float | None = None,
+                mesh_points: tuple[float, ...] = ()) -> Model:
     """The lumped model of a run on `case`, initialised in the static slack-off state at the target WOB.
 
     The mesh is the case's (`element_length`), the same with and without the tool; `coarsen` = 2 gives the
@@ -66,9 +73,11 @@ def build_model(case: Case, with_tool: bool = True, coarsen: float = 1.0, hooklo
     baseline's): the static state is then the one at the WOB that hookload gives for this string, found by
     secant steps. (The hookload does not fall 1:1 with the WOB: in the build section the tension lifts the pipe
     off the low side, so a lower WOB lowers the contact too; on the study case ≈ 1.8 N of hookload per N.)
+    mesh_points: further nodes, distances from the bit (m): a sweep's union of its runs' tool nodes, so that
+    its tool runs share one mesh (`engine.transient.model.node_distances`).
     """
     wob = case.drilling.wob
-    model = _model_at(case, with_tool, wob, coarsen)
+    model = _model_at(case, with_tool, wob, coarsen, mesh_points)
     if hookload is None:
         return model
     prev = None
@@ -84,11 +93,11 @@ def build_model(case: Case, with_tool: bool = True, coarsen: float = 1.0, hooklo
         if not wob > case.drilling.wob_threshold:
             raise InputError(f"study.detf_basis hookload: the baseline's hookload gives the tool string a static "
                              f"WOB of {wob / 1e3:.1f} kN, at or below drilling.wob_threshold")
-        model = _model_at(case, with_tool, wob, coarsen)
+        model = _model_at(case, with_tool, wob, coarsen, mesh_points)
     return model
 
 
-def _model_at(case: Case, with_tool: bool, wob: float, coarsen: float = 1.0) -> Model:
+def _model_at(case: Case, with_tool: bool, wob: float, coarsen: float = 1.0, mesh_points=()) -> Model:
     traj = trajectory_of(case)
     segs = segments_of(case, with_tool)
     h, mesh_notes = element_length(case, coarsen)
@@ -107,7 +116,8 @@ def _model_at(case: Case, with_tool: bool, wob: float, coarsen: float = 1.0) -> 
                      time_step_safety=n.time_step_safety, fixed_bit=n.bit_model == "fixed",
                      update_contact=n.contact_update, plastic_viscosity=case.mud.plastic_viscosity,
                      hole_diameter=case.hole.bit_diameter, notes=mesh_notes,
-                     static_friction_ratio=case.hole.static_friction_ratio, pump_open_force=pump_open)
+                     static_friction_ratio=case.hole.static_friction_ratio, pump_open_force=pump_open,
+                     mesh_points=mesh_points)
     limits.check_run(model.n_nodes, model.dt, n.longest, n.sample_interval,  # before any run allocates
                      "numerics.duration" if n.fixed else "numerics.max_duration")
     return model
