@@ -142,24 +142,44 @@ class BroomFigure:
             items.append(LegendItem(label=f"measured {mode}", renderers=[r]))
         self.legend = Legend(items=items, location="top_left", click_policy="hide")
         self.fig.add_layout(self.legend, "right")
+        self._drawn = {}  # part -> (the object drawn, unit system): an unchanged part is not sent again
+
+    def _changed(self, part, obj, system) -> bool:
+        """True (and noted) if `part` now shows another object (by identity) or another unit system."""
+        old = self._drawn.get(part)
+        if old is not None and old[0] is obj and old[1] == system:
+            return False
+        self._drawn[part] = (obj, system)
+        return True
 
     def show(self, table=None, measured=None, fitted=None, system="si") -> None:
-        """Draw these results (as `broomstick_plot` takes them) in display units."""
+        """Draw these results (as `broomstick_plot` takes them) in display units. Only the parts that changed
+        are replaced: a fit's result (its curve) used to re-send the whole chart too, 21 factors x 3 modes,
+        regrouped on the event loop, where it made the one slow round trip (0.54 s) at the end of a fit."""
         lu, fu = U.label("length", system), U.label("force", system)
         fl, ff = U.factor("length", system), U.factor("force", system)
         f = self.fig
         f.xaxis.axis_label, f.yaxis.axis_label = f"Bit depth (MD) ({lu})", f"Hookload ({fu})"
         f.title.text = ("Draw the broomstick (or upload measured hookloads)" if table is None and measured is None
                         else "Broomstick: pickup (solid), rotating off bottom (dotted), slack-off (dashed)")
+        if self._changed("table", table, system):
+            self._show_table(table, fl, ff)
+        if self._changed("fitted", fitted, system):
+            for mode, src in self.fitted.items():
+                src.data = ({"x": [], "y": []} if fitted is None else
+                            {"x": fitted["bit_depth"].to_numpy() * fl, "y": fitted[mode].to_numpy() * ff})
+        if self._changed("measured", measured, system):
+            self._show_measured(measured, fl, ff)
+
+    def _show_table(self, table, fl, ff) -> None:
         groups = [] if table is None else list(table.groupby("friction_open", sort=True))
         colors = [PALETTE[k % len(PALETTE)] for k in range(len(groups))]
         for mode, src in self.curves.items():
             src.data = {"xs": [rows["bit_depth"].to_numpy() * fl for _, rows in groups],
                         "ys": [rows[mode].to_numpy() * ff for _, rows in groups],
                         "color": colors, "label": [f"μ {mu:g}" for mu, _ in groups]}
-        for mode, src in self.fitted.items():
-            src.data = ({"x": [], "y": []} if fitted is None else
-                        {"x": fitted["bit_depth"].to_numpy() * fl, "y": fitted[mode].to_numpy() * ff})
+
+    def _show_measured(self, measured, fl, ff) -> None:
         for mode, src in self.measured.items():
             sel = np.zeros(0, bool) if measured is None else np.array([m == mode for m in measured.mode], bool)
             src.data = ({"x": [], "y": []} if not sel.any() else

@@ -59,3 +59,28 @@ def test_a_result_for_a_case_changed_meanwhile_is_not_shown(app):
     view.show({"chart": "a chart of another case"}, case.with_value("hole.friction_open", 0.31))
     assert view.chart is not None and not isinstance(view.chart, str)
     assert "The case changed while the torque & drag ran" in app.session.alert
+
+
+def test_a_fit_result_replaces_only_the_fitted_curve_on_the_page(app):
+    """Applying a fit's result (on the event loop) sends its fitted curve, not the broomstick's unchanged curves
+    again (21 factors x 3 modes were regrouped and re-sent: the slow round trip at the end of a 200-depth fit);
+    a unit switch still redraws everything."""
+    view = app.torque_drag
+    view.step, view.frictions = 1000.0, "0.2, 0.3"
+    assert view.draw()
+    chart = view.chart
+    rows = ["Bit depth (m),Hookload (kN),Mode"] + [
+        f"{float(r['bit_depth'])!r},{float(r['pickup']) / 1e3!r},pickup"
+        for _, r in chart[chart["friction_open"] == 0.3].iterrows()]
+    assert view.load_measured(("\n".join(rows) + "\n").encode(), "rig.csv")
+    fig = view.broom_fig
+    curves = {m: src.data for m, src in fig.curves.items()}
+    measured = {m: src.data for m, src in fig.measured.items()}
+    fitted = {m: src.data for m, src in fig.fitted.items()}
+    assert view.calibrate()
+    assert all(fig.curves[m].data is curves[m] for m in curves)  # the chart: not sent again
+    assert all(fig.measured[m].data is measured[m] for m in measured)
+    assert all(fig.fitted[m].data is not fitted[m] and len(fig.fitted[m].data["x"]) for m in fitted)
+    app.session.units = "field"
+    assert all(fig.curves[m].data is not curves[m] for m in curves)
+    app.session.units = "si"
