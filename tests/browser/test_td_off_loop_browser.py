@@ -140,3 +140,63 @@ def test_broomstick_beyond_the_limit_is_refused_by_name_and_cancel_stops_one(pag
     time.sleep(2.0)
     assert (server.cpu_seconds() - c0) / 2.0 < 0.25, "the cancelled broomstick still burns CPU"
     assert page.get_by_role("button", name="Draw broomstick").is_enabled()
+
+
+def ping(page, value) -> float:
+    """One round trip of a session kept on the Oscillator & operation tab (no tab click: a ping every 0.25 s):
+    type an out-of-range friction, wait for the server's refusal naming it."""
+    box = page.locator(".detf-friction-open input").first
+    box.fill(str(value))
+    t0 = time.perf_counter()
+    box.press("Enter")
+    page.get_by_text(f"Friction, open hole: {float(value)} is above the allowed maximum 1 (SI)").first.wait_for(
+        timeout=30_000)
+    return time.perf_counter() - t0
+
+
+def pings_until(b, done, start_value, after_s=2.0, period=0.25, timeout_s=60.0):
+    """b's round trips at `period` (4 Hz) until `done()` and `after_s` more; returns them (s)."""
+    times, value, t_done, t0 = [], start_value, None, time.perf_counter()
+    while time.perf_counter() - t0 < timeout_s:
+        t = time.perf_counter()
+        times.append(ping(b, round(value, 3)))
+        value += 0.001
+        if t_done is None and done():
+            t_done = time.perf_counter()
+        if t_done is not None and time.perf_counter() - t_done >= after_s:
+            return times
+        time.sleep(max(0.0, period - (time.perf_counter() - t)))
+    raise AssertionError(f"not done within {timeout_s} s; round trips {times}")
+
+
+def test_a_refused_power_tower_in_a_length_box_leaves_another_session_pinging_at_4hz_responsive(browser, server_url):
+    """'10**10**10 m' typed as the bit depth (pint would compute a 10-billion-digit integer) is refused by name,
+    while session B pings at 4 Hz from just before it is typed until 2 s after the refusal is on screen: every
+    one of B's round trips stays within the bound (the issue saw a 3.2 s stall under load), their median within
+    the target. The test prints every figure and the load average."""
+    import os
+
+    a, b = (open_app(browser.new_context().new_page(), server_url) for _ in range(2))
+    tab(b, "Oscillator & operation")
+    ping(b, 2.5)  # warm: the first round trip builds the alert
+    idle_times = [ping(b, round(3 + k / 100, 3)) for k in range(10)]
+    idle, idle_max = float(np.median(idle_times)), max(idle_times)
+    tab(a, "Trajectory")
+    box = a.locator(".detf-bit-depth input").first
+    box.fill("10**10**10 m")
+    refusal = a.get_by_text("cannot read '10**10**10 m' as a quantity").first
+    box.press("Enter")  # returns once the key is sent: the server answers while B pings
+    t0 = time.perf_counter()
+    times = pings_until(b, lambda: refusal.is_visible(), 4.001)
+    refused_s = time.perf_counter() - t0
+    load = os.getloadavg()
+    print(f"\nload average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; idle round trip median {idle:.3f} s, max "
+          f"{idle_max:.3f} s; refusal on screen within {refused_s:.1f} s; B's {len(times)} round trips: max "
+          f"{max(times):.3f} s, median {np.median(times):.3f} s, over {TARGET_S} s: "
+          f"{sum(t > TARGET_S for t in times)}\n{[round(t, 3) for t in times]}")
+    assert refusal.is_visible() and len(times) >= 8
+    assert a.locator(".detf-bit-depth input").first.input_value() == "4134"  # the previous value shown again
+    assert np.median(times) <= target(idle), (times, idle)
+    assert max(times) <= bound(idle, idle_max), (times, idle_times)
+    for p in (a, b):
+        p.context.close()
