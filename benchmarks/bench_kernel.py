@@ -1,5 +1,7 @@
 """Kernel speed: nanoseconds per node-step on the study case, one core: the single-run kernel
-`dynamics.advance` and the batched kernel `dynamics.advance_batch` (16 placements 75–450 m + the baseline).
+`dynamics.advance`, the batched kernel `dynamics.advance_batch` (16 placements 75–450 m + the baseline) and
+the shared-mesh kernel `shared.advance_shared` (the 16 placements on the union of their tool nodes, B = 16,
+and the same runs twice over, B = 32, as a design map's batch has them).
 
     python benchmarks/bench_kernel.py [--element-length 4] [--seconds 3]
 
@@ -20,7 +22,8 @@ import numpy as np
 
 from engine.case import load_case
 from engine.jit import jit
-from engine.transient import dynamics, runner
+from engine.transient import dynamics, runner, setup
+from engine.transient.shared import SharedGroup
 from engine.transient.steppers import BatchGroup, Job
 
 from _machine import describe
@@ -79,8 +82,24 @@ def kernel_figures(case, seconds: float = 3.0, repeat: int = 3, diagnostics: boo
         g.advance(0, n_samples)
         batched = min(batched, time.thread_time() - t0)
     real = sum(x.n_nodes for x in models) * n_samples * sps
+    placed = [case.with_value("oscillator.distance_from_bit", d) for d in np.arange(75.0, 451.0, 25.0)]
+    points = tuple(sorted({x for c in placed for x in setup.tool_points(c)}))
+    union = [replace(runner.planned_model(c, True, mesh_points=points)[0], dt=m.dt) for c in placed]
+    shared_ns = {}
+    for copies in (1, 2):
+        runs = union * copies
+        sg = SharedGroup([Job(i, None, x, True, None, n_samples + 1, True) for i, x in enumerate(runs)], m.dt, sps)
+        sg.advance(0, 1)
+        best = np.inf
+        for _ in range(repeat):
+            sg.out = [np.empty((len(runs), n_samples + 1)) for _ in range(3)]
+            t0 = time.thread_time()
+            sg.advance(0, n_samples)
+            best = min(best, time.thread_time() - t0)
+        shared_ns[len(runs)] = best / (len(runs) * union[0].n_nodes * n_samples * sps) * 1e9
     return {"nodes": m.n_nodes, "element_length": m.element_length, "dt": m.dt, "rows": g.u.shape[0],
             "runs": len(models), "single_ns": single / node_steps * 1e9, "batched_ns": batched / real * 1e9,
+            "shared_ns": shared_ns, "shared_nodes": union[0].n_nodes, "special_rows": sg.special_rows,
             "triad_ns": triad_ns()}
 
 
@@ -102,6 +121,9 @@ def main():
     for name, key in (("single-run kernel", "single_ns"), (f"batched kernel, B = {k['runs']} runs "
                                                            f"({k['rows']} rows after padding)", "batched_ns")):
         print(f"{name}: {k[key]:.3f} ns per node-step per run = {k[key] / k['triad_ns']:.1f} triads")
+    for b, ns in k["shared_ns"].items():
+        print(f"shared-mesh kernel, B = {b} runs ({k['shared_nodes']} nodes, {k['special_rows']} special rows at "
+              f"B = 32): {ns:.3f} ns per node-step per run = {ns / k['triad_ns']:.1f} triads")
 
 
 if __name__ == "__main__":

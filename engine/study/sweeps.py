@@ -30,6 +30,7 @@ from engine.transient.setup import build_model, element_length, tool_points
 from engine.transient.shared import SHARED_MIN_RUNS
 
 BATCHES_PER_WORKER = 4  # see detf_runs
+WARM_BATCH_RUNS = 6  # runs per worker from which each worker takes one batch (warm starts; see detf_runs)
 # Bytes of models the limit checks may hand to their runs (runs.check_runs): the README's uncertainty study
 # (1040 tool runs + 65 baselines, ≈ 0.12 MB a model) fits, and building each model once halves its set-up.
 KEEP_MODEL_BYTES = 256e6
@@ -99,9 +100,16 @@ def detf_runs(cases: list[Case], executor=None, progress=None, cancel=None, base
     # at least) are given one mesh, the union of their tool nodes (`engine.transient.shared`).
     n_runs = len(cases) + len(needed)
     share = n_runs >= (SHARED_MIN_RUNS + 2) * n_workers
-    # (room for a baseline beside the shared runs: it has a mesh of its own)
-    parts = max(n_workers, min(n_workers * BATCHES_PER_WORKER, n_runs // (SHARED_MIN_RUNS + 2))) if share else \
-        n_workers * BATCHES_PER_WORKER
+    # (room for a baseline beside the shared runs: it has a mesh of its own). Fewer, bigger batches also let
+    # a batch's tool runs warm start from one pilot (`runner.WARM_MIN_RUNS`): from WARM_BATCH_RUNS runs a
+    # worker, one batch each (the study sweep on 2 workers: 0.96–1.23 s CPU against 1.36–1.62 s in 8
+    # batches, wall 2.0–2.9 s against 3.0–3.5 s, load 6).
+    if share:
+        parts = max(n_workers, min(n_workers * BATCHES_PER_WORKER, n_runs // (SHARED_MIN_RUNS + 2)))
+    elif n_runs >= WARM_BATCH_RUNS * n_workers:
+        parts = n_workers
+    else:
+        parts = n_workers * BATCHES_PER_WORKER
     points = {}
     if share:
         for bk, c in zip(keys, cases):

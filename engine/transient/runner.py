@@ -57,16 +57,18 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from engine.case import FIXED_TRANSIENT, parse_case
+from engine.case import FIXED_TRANSIENT, canonical_json, parse_case
 from engine.transient.run import Cancelled, Run, friction_record
 from engine.transient.setup import build_model, tool_md
 from engine.transient import shared
-from engine.transient.steppers import Job, SingleRun
+from engine.transient.steppers import Job, SingleRun, warm_fields
 
 CHECK_SECONDS = 0.5  # simulated time between accuracy checks / cancel checks / progress reports
 MSER_BLOCK_SECONDS = 0.25  # block length of the means the transient detection looks at
 SETTLE_BLOCK_SECONDS = 1.0  # a tool run's settle blocks (rounded to whole periods of the tool)
 SETTLE_BLOCKS = 3  # a tool run stops when this many last block means agree within the tolerance
+WARM_MIN_RUNS = 3  # runs of one warm key in a batch from which one of them pilots the others
+WARM_FLOOR_SECONDS = 2.0  # a warm-started run's settle blocks may start from here (s; a cold one: min_duration)
 
 
 @dataclass(frozen=True)
@@ -195,7 +197,8 @@ def _check(job: Job, count: int) -> None:
         # The blocks start at min_duration or later: blocks allowed to start earlier could stop a run on a
         # pause of its start-up decay (on the study sweep the largest bias against 80 s runs grew from 108
         # to 136 N for 16 s less in all; docs/model.md, "Run length").
-        if (count - window) * si + 1e-9 >= n.min_duration and settled(job.wob[:count], job.settle, n.tolerance):
+        floor = min(n.min_duration, WARM_FLOOR_SECONDS) if job.warm_from else n.min_duration
+        if (count - window) * si + 1e-9 >= floor and settled(job.wob[:count], job.settle, n.tolerance):
             job.done = True
         elif job.done:  # max_duration reached before the blocks agreed
             job.converged = False
@@ -238,9 +241,13 @@ def run_batch(requests, progress=None, cancel=None, on_run=None) -> list:
             comp = Job(i, case, cmodel, r.with_tool, job, job.n_max, job.fixed, steps_per_sample=csps)
             job.companion = comp
             jobs.append(comp)
+    waiting = _pilots(jobs)  # id(pilot) -> the jobs that start from its settled state
+    held = {id(j) for js in waiting.values() for j in js}
     groups = []
     by_key = {}
     for job in jobs:
+        if id(job) in held:
+            continue
         if job.model.update_contact or job.diagnostics or job.snapshot_at:
             groups.append(SingleRun(job, job.model.dt, job.steps_per_sample))
         else:
@@ -252,6 +259,8 @@ def run_batch(requests, progress=None, cancel=None, on_run=None) -> list:
     # count in every group. The step between checks is CHECK_SECONDS (less where a fixed run ends sooner, or a
     # run has a stop: a snapshot, a fixed run's cut); the kernels carry their whole state from one call to the
     # next, so where the steps end does not change any run.
+    # Warm-started runs join at the count where their pilot settled (a check point), so they too are checked
+    # at whole chunks of their own count (`j.start` is where it began).
     count = 0
     active = [g for g in groups if g.jobs]
     while active:
@@ -260,9 +269,10 @@ def run_batch(requests, progress=None, cancel=None, on_run=None) -> list:
         live = [j for g in active for j in g.jobs]
         chunk = min(max(1, int(round(CHECK_SECONDS / j.case.numerics.sample_interval))) for j in live)
         step = chunk - count % chunk
-        step = min([step] + [j.n_max - count for j in live] + [s - count for j in live for s in j.stops if s > count])
+        step = min([step] + [j.n_max - (count - j.start) for j in live]
+                   + [s - (count - j.start) for j in live for s in j.stops if s > count - j.start])
         for g in active:
-            g.advance(count, step, (count + step) % chunk == 0)
+            g.advance(count - g.jobs[0].start, step, (count + step) % chunk == 0)
         count += step
         if progress is not None:
             progress(sum(step * j.case.numerics.sample_interval for j in live if j.companion_of is None))
@@ -273,21 +283,70 @@ def run_batch(requests, progress=None, cancel=None, on_run=None) -> list:
         for j in live:
             if j.companion_of is not None or j.done:
                 continue
+            own = count - j.start
             if j.fixed:
-                j.done = count >= j.n_max
-            elif count % chunk == 0 or count >= j.n_max:
-                _check(j, count)
+                j.done = own >= j.n_max
+            elif own % chunk == 0 or own >= j.n_max:
+                _check(j, own)
             if j.done and j.companion is not None:
                 j.companion.done = True
+        joining = []
+        for g in active:
+            for j in g.jobs:
+                if j.done and id(j) in waiting:
+                    joining += _warm_start(j, g, waiting.pop(id(j)), count)
         for g in active:
             g.drop_done()
         for j in live:
             if j.done and j.companion_of is None:
-                results[j.index] = _finish(j, count, time.perf_counter() - t0)
+                results[j.index] = _finish(j, count - j.start, time.perf_counter() - t0)
                 if on_run is not None:
                     on_run(j.index, results[j.index])
         active = [g for g in active if g.jobs]
+        if joining:
+            active += shared.groups(joining, joining[0].model.dt, joining[0].steps_per_sample)
     return results
+
+
+def _warm_key(job: Job):
+    """Runs with equal keys can start from one another's settled state: settling tool runs of one case but for
+    the tool's place (same frequency, time step and sample interval), in a batched kernel, alone (no
+    companion, no diagnostics, no snapshots); None for any other run."""
+    m = job.model
+    if (not job.settle or job.companion is not None or job.diagnostics or job.snapshot_at or m.update_contact
+            or job.case is None):
+        return None
+    o = job.case.oscillator
+    doc = job.case.without("oscillator")
+    return (canonical_json(doc), o.frequency, o.force_amplitude, o.force_model, m.dt, job.steps_per_sample,
+            job.case.numerics.sample_interval)
+
+
+def _pilots(jobs) -> dict:
+    """The warm starts of a batch: for each set of WARM_MIN_RUNS or more runs with one `_warm_key`, its first
+    run is the pilot (it runs from the static state) and the others wait for it: {id(pilot): [jobs]}."""
+    sets = {}
+    for j in jobs:
+        key = _warm_key(j)
+        if key is not None:
+            sets.setdefault(key, []).append(j)
+    return {id(js[0]): js[1:] for js in sets.values() if len(js) >= WARM_MIN_RUNS}
+
+
+def _warm_start(pilot: Job, group, jobs: list, count: int) -> list:
+    """The jobs waiting for `pilot`, made ready to start at the batch's `count`: from the pilot's settled
+    fields mapped onto each one's mesh (steppers.warm_fields) if it settled, else from their static state."""
+    u, v, state = group.fields(pilot)
+    tool = tool_md(pilot.case)[1]
+    for j in jobs:
+        j.start = count
+        if pilot.converged:
+            u0, j.v0, j.state0 = warm_fields(pilot.model, u, v, state, j.model)
+            j.model = replace(j.model, u0=u0)
+            j.warm_from = (f"warm started from the settled state of the run with the tool at MD {tool:.0f} m "
+                           f"(its tension and velocity fields on this run's mesh); its settle blocks may start "
+                           f"after {WARM_FLOOR_SECONDS:g} s")
+    return jobs
 
 
 def _job(index: int, request: RunRequest, case) -> Job:
@@ -349,7 +408,7 @@ def _finish(job: Job, count: int, wall: float) -> Run:
     coarse = float("nan")
     if job.companion is not None:
         coarse = float(np.mean(job.companion.wob[job.cut:count]))
-    notes = tuple(job.case.notes) + m.notes
+    notes = tuple(job.case.notes) + m.notes + ((job.warm_from,) if job.warm_from else ())
     if not job.converged and job.settle:
         notes += (f"run stopped at numerics.max_duration ({n.max_duration:g} s) before its last "
                   f"{SETTLE_BLOCKS} block means agreed within the tolerance ({n.tolerance:.0f} N): "

@@ -233,7 +233,11 @@ class SharedGroup:
         self.sp = {name: np.ascontiguousarray(a[differs]) for name, a in per_run.items()}
         self.u = np.ascontiguousarray(np.stack([m.u0 for m in models], axis=1))
         self.v = np.zeros((rows, nb))
-        self.state = np.array([(0.0, 1.0, m.u0[-1], 0.0) for m in models])
+        for b, j in enumerate(self.jobs):
+            if j.v0 is not None:
+                self.v[:, b] = j.v0  # a warm start (engine.transient.runner)
+        self.state = np.array([(0.0, 1.0, m.u0[-1], 0.0) if j.state0 is None else j.state0
+                               for j, m in zip(self.jobs, models)])
         # One tool per run today (K = 1); several tools fill more columns (node −1 = an empty slot).
         self.tool_node = np.array([[m.osc_node] for m in models], dtype=np.int64)
         self.tool_pair_node = np.array([[m.osc_pair_node if m.osc_node >= 0 else -1] for m in models],
@@ -285,6 +289,11 @@ class SharedGroup:
 
     def finite(self) -> np.ndarray:
         return np.all(np.isfinite(self.u), axis=0)
+
+    def fields(self, job) -> tuple:
+        """(u, v, kernel state) of one of the group's runs now (copies)."""
+        b = next(i for i, j in enumerate(self.jobs) if j is job)
+        return self.u[:, b].copy(), self.v[:, b].copy(), self.state[b].copy()
 
     def drop_done(self) -> None:
         """Compact the per-run arrays to the runs still going."""

@@ -46,6 +46,12 @@ class Job:
     snapshots: dict = field(default_factory=dict)  # time (s) -> {"md", "velocity", "tension"}
     stated_transient: float | None = None  # s, a transient the request stated (reported as given)
     settle: int = 0  # samples per settle block of a settling tool run (0: not one; engine.transient.runner)
+    # Warm start (engine.transient.runner): the batch's sample count when the run started (0: with the batch),
+    # its first velocity field and kernel state (None: at rest, in the static state), and where it came from.
+    start: int = 0
+    v0: np.ndarray | None = None
+    state0: np.ndarray | None = None
+    warm_from: str = ""
 
     def align(self, cut: int) -> int:
         """The first sample count ≥ cut where a diagnostics job has a mark (else cut itself)."""
@@ -79,6 +85,8 @@ class BatchGroup:
         for b, m in enumerate(models):
             p = rows - m.n_nodes
             self.u[p:, b] = m.u0
+            if self.jobs[b].v0 is not None:
+                self.v[p:, b] = self.jobs[b].v0
             self.k[p:, b] = m.k
             self.dt_over_m[p:, b] = m.dt_over_m
             self.stick[p:, b] = m.stick
@@ -91,7 +99,7 @@ class BatchGroup:
             self.top[b] = p
             self.osc_node[b] = m.osc_node + p if m.osc_node >= 0 else -1
             self.osc_pair_node[b] = m.osc_pair_node + p if m.osc_pair_node >= 0 else -1
-            self.state[b] = (0.0, 1.0, m.u0[-1], 0.0)
+            self.state[b] = (0.0, 1.0, m.u0[-1], 0.0) if self.jobs[b].state0 is None else self.jobs[b].state0
             for name, value in zip(scalars, (m.mass[-1], m.osc_amp, m.osc_omega, m.bit_fric, m.bit_fric_static,
                                              m.bit_damp_c, m.wob_th, m.inv_c_rop)):
                 getattr(self, name)[b] = value
@@ -111,6 +119,12 @@ class BatchGroup:
 
     def finite(self) -> np.ndarray:
         return np.all(np.isfinite(self.u), axis=0)
+
+    def fields(self, job) -> tuple:
+        """(u, v, kernel state) of one of the group's runs now: copies, on the run's own nodes."""
+        b = next(i for i, j in enumerate(self.jobs) if j is job)
+        p = self.top[b]
+        return self.u[p:, b].copy(), self.v[p:, b].copy(), self.state[b].copy()
 
     def drop_done(self) -> None:
         """Compact the arrays to the runs still going (and trim padding rows nobody needs any more)."""
@@ -178,3 +192,20 @@ class SingleRun:
 
     def drop_done(self) -> None:
         self.jobs = [j for j in self.jobs if not j.done]
+
+
+def warm_fields(pilot_model, u, v, state, model) -> tuple:
+    """A warm start for `model` from a settled run's fields (`pilot_model` with displacement u, velocity v and
+    kernel state): (u0, v0, state0) for `model`, on its own nodes. The velocity is the pilot's at the same MD
+    and the element tensions the pilot's at the element's middle (linear between the pilot's), integrated
+    down from the pilot's surface displacement through this model's own stiffnesses, so each element carries
+    the pilot's tension whatever spring (pipe or shock tool) it is here. The time and the on-bottom flag are
+    the pilot's; the bit keeps the pilot's distance to the hole bottom."""
+    tension = pilot_model.k * np.diff(u)
+    mid_p = 0.5 * (pilot_model.md[1:] + pilot_model.md[:-1])
+    mid = 0.5 * (model.md[1:] + model.md[:-1])
+    u0 = np.concatenate([[u[0]], u[0] + np.cumsum(np.interp(mid, mid_p, tension) / model.k)])
+    v0 = np.interp(model.md, pilot_model.md, v)
+    state0 = state.copy()
+    state0[dynamics.STATE_HOLE_BOTTOM] = u0[-1] + (state[dynamics.STATE_HOLE_BOTTOM] - u[-1])
+    return u0, v0, state0
