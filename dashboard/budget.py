@@ -118,24 +118,31 @@ def warnings(case, b=None, win=None, system: str = "si") -> list[str]:
 
 
 def frame(case, system: str) -> pd.DataFrame:
-    """The budget as CSV rows, in display units: every term the engine computed (each bore and annulus section,
-    each tool), with its length, flow regime, share of the total and source; then the total and the pump's
-    limit (blank when the case gives none)."""
+    """The budget as CSV rows, in display units, no blank cell: every term the engine computed (each bore and
+    annulus section with its length, each tool), its share of the total, flow regime ('lumped' for the tool,
+    motor and bit), whether its figure is typical, and its source; then the total and, when the case gives
+    one, the pump's limit (its share: the limit as a percentage of the total)."""
     b = of(case)
     total = b.total
-    p_col, l_col = U.with_unit("pressure drop", P, system), U.with_unit("length", "length", system)
+    p_col = U.with_unit("pressure drop", P, system)
     rows = []
     for t in b.terms:
-        rows.append({"part": PARTS.get(t.kind, t.kind), "term": in_display(t.label, system),
-                     p_col: U.to_display(t.pressure, P, system),
+        term = in_display(t.label, system)
+        if t.length is not None and t.kind in ("bore", "annulus", "surface"):
+            term += f", {U.shown(t.length, 'length', system)}"
+        rows.append({"part": PARTS.get(t.kind, t.kind), "term": term, p_col: U.to_display(t.pressure, P, system),
                      "share of total (%)": 100.0 * t.pressure / total if total else 0.0,
-                     l_col: U.to_display(t.length, "length", system),
-                     "regime": t.regime or "",
-                     "typical figure": "yes" if t.typical else "", "source": t.source})
+                     "regime": t.regime or "lumped", "typical figure": "yes" if t.typical else "no",
+                     "source": t.source or "engine.well.pressure"})
     rows.append({"part": "Total", "term": f"standpipe pressure at {U.shown(b.flow_rate, 'flow_rate', system)}",
-                 p_col: U.to_display(total, P, system), "share of total (%)": 100.0})
-    rows.append({"part": "Pump limit", "term": "Pump pressure limit" if b.max_pump_pressure is not None else
-                 "none given (not checked)", p_col: U.to_display(b.max_pump_pressure, P, system)})
+                 p_col: U.to_display(total, P, system), "share of total (%)": 100.0, "regime": "sum",
+                 "typical figure": "yes" if any(t.typical for t in b.terms) else "no",
+                 "source": "sum of the terms"})
+    if b.max_pump_pressure is not None:
+        rows.append({"part": "Pump limit", "term": "Pump pressure limit", p_col: U.to_display(b.max_pump_pressure, P,
+                                                                                             system),
+                     "share of total (%)": 100.0 * b.max_pump_pressure / total if total else 0.0,
+                     "regime": "limit", "typical figure": "no", "source": "the case (rig.max_pump_pressure)"})
     return pd.DataFrame(rows)
 
 
@@ -177,7 +184,8 @@ def report_html(case, system: str, figure) -> str:
     try:
         b = of(case)
     except InputError as exc:
-        return f"<section><h2>Pressure budget</h2><p class='stale'>Not computed: {esc(for_driller(str(exc)))}</p></section>"
+        return (f"<section><h2>Pressure budget</h2><p class='stale'>Not computed: {esc(for_driller(str(exc)))}</p>"
+                "</section>")
     total = b.total
     unit = U.label(P, system)
     rows = "".join(f"<tr><td>{esc(name)}</td><td class='num'>{esc(U.shown(p, P, system).split()[0])}</td>"

@@ -1,7 +1,7 @@
 """Helpers that several views share (each view imports state, forms, plots and this module, not its
-siblings): the export bar under each plot, the DynamicMap option that lets a new frame set the axis ranges,
-the live plot fed through a Pipe, the Tabulator option that wraps column titles, and text panes whose
-updates send only their text."""
+siblings): the export bar under each plot and the off-loop download behind it (`OffLoop`, the report's too),
+the DynamicMap option that lets a new frame set the axis ranges, the live plot fed through a Pipe, the
+Tabulator option that wraps column titles, and text panes whose updates send only their text."""
 from __future__ import annotations
 
 import io
@@ -39,8 +39,59 @@ class Note(_TextOnly, pn.pane.Alert):
     """An alert box updated in place (see _TextOnly)."""
 
 
+class OffLoop:
+    """A FileDownload's callback that makes its file off the event loop, on a `runs.Runner` of its own (the
+    thread and hand-back the Torque & drag tab's broomstick runs on, not a second job system): the click
+    starts `make()` in the runner's thread and the download arrives when it is done; meanwhile every session's
+    event loop stays free (a report or a large plot took seconds of matplotlib and HoloViews there). The
+    Runner's outbox is this object (`case`, `notify`, `set_results`). `deliver(made)`, on the loop, turns
+    what `make` returned into the file object (default: `made` itself). Without a server (tests, notebooks)
+    `make()` runs at once. Give `download` as the FileDownload's callback."""
+
+    def __init__(self, session, make, deliver=None, label: str = "Export"):
+        from dashboard.runs.runner import Runner
+
+        self.session, self.make, self.deliver, self.label = session, make, deliver or (lambda made: made), label
+        self._pending = None  # the future the running click (and any click meanwhile) waits for
+        self.runner = Runner(self)
+        self.runner.status = ""
+
+    # ------------------------------------------------------------------ the Runner's outbox
+    @property
+    def case(self):
+        return self.session.case
+
+    def notify(self, kind: str, text: str) -> None:
+        """A run that did not end with a file (cancelled: the tab was closed): the click gets a note instead."""
+        if self._pending is not None and not self._pending.done():
+            self._pending.set_result(io.BytesIO(f"Not made: {text}\n".encode()))
+        self.session.notify(kind, text)
+
+    def set_results(self, results: dict, case) -> None:
+        if self._pending is not None and not self._pending.done():
+            self._pending.set_result(self.deliver(results["file"]))
+
+    # ------------------------------------------------------------------ the callback
+    async def download(self):
+        """The FileDownload's callback (a coroutine function, so Panel awaits it on the loop)."""
+        import asyncio
+
+        from dashboard.runs.jobs import Job
+
+        if not self.runner.served:
+            return self.deliver(self.make())
+        if self._pending is None or self._pending.done():
+            self._pending = asyncio.get_running_loop().create_future()
+            # runs=0: no compute slot (those are the simulations'); rendering shares the cores with them.
+            job = Job(self.label, "file", lambda progress, cancel: self.make(), 0, seconds=1.0)
+            if not self.runner.start([job]):
+                self._pending.set_result(io.BytesIO(b"An export is in progress: wait for it.\n"))
+        return await asyncio.shield(self._pending)
+
+
 class ExportBar(pn.viewable.Viewer):
-    """Format picker + download button for one plot (PNG, SVG, standalone HTML, or its data as CSV)."""
+    """Format picker + download button for one plot (PNG, SVG, standalone HTML, or its data as CSV). The file
+    is made off the event loop (`OffLoop`); the button is greyed while it is being made."""
 
     fmt = param.Selector(default="png", objects={"PNG image": "png", "SVG image": "svg",
                                                  "HTML (interactive)": "html", "CSV data": "csv"},
@@ -49,10 +100,15 @@ class ExportBar(pn.viewable.Viewer):
     def __init__(self, plot: str, session, **params):
         super().__init__(**params)
         self.plot, self.session = plot, session
-        self.download = pn.widgets.FileDownload(callback=self._bytes, filename=self._filename(), label="Export",
-                                                color="default", width=120,
+        self.maker = OffLoop(session, self._make, self._deliver, label=f"Export of the {self._title()}")
+        self.download = pn.widgets.FileDownload(callback=self.maker.download, filename=self._filename(),
+                                                label="Export", color="default", width=120,
+                                                disabled=self.maker.runner.param.running,
                                                 css_classes=[f"detf-export-{plot}"])
         session.param.watch(lambda *e: setattr(self.download, "filename", self._filename()), ["case"])
+
+    def _title(self) -> str:
+        return exports.PLOTS.get(self.plot, self.plot)
 
     def _filename(self):
         return exports.filename(self.plot, self.fmt, self.session)
@@ -61,21 +117,37 @@ class ExportBar(pn.viewable.Viewer):
     def _rename(self):
         self.download.filename = self._filename()
 
-    def _bytes(self):
+    def _render(self, fmt: str) -> bytes:
+        """The file's bytes (raises InputError when there is nothing to export)."""
+        return exports.export(self.plot, fmt, self.session)
+
+    def _make(self):
+        """(bytes, message or None) of the export in the chosen format: in the runner's thread, no widget touched.
+        A refusal or a failed render is a file that says so and a message (the click must still be answered)."""
+        fmt = self.fmt
         try:
-            data = exports.export(self.plot, self.fmt, self.session)
+            return self._render(fmt), None
         except InputError as exc:
-            self.session.notify("warning", f"Nothing to export: {exc}")
-            data = f"Nothing to export: {exc}\n".encode()
-        except Exception:  # a failed render must still answer the click (else no download, no word)
+            return f"Nothing to export: {exc}\n".encode(), ("warning", f"Nothing to export: {exc}")
+        except Exception as exc:
             import logging
 
             logging.getLogger(__name__).exception("export failed")
-            self.session.notify("danger", f"Export of the {exports.PLOTS[self.plot]} as {self.fmt.upper()} failed "
-                                          "(the server log has the details); the plot on screen is unchanged.")
-            data = b"Export failed: see the server log.\n"
+            return (f"Export failed: {type(exc).__name__}: see the server log.\n".encode(),
+                    ("danger", (f"Export of the {self._title()} as {fmt.upper()} failed ({type(exc).__name__}; "
+                                "the server log has the details); the plot on screen is unchanged.")))
+
+    def _deliver(self, made):
+        """On the event loop: the message, if any, and the file object for the download."""
+        data, message = made
+        if message is not None:
+            self.session.notify(*message)
         self.download.filename = self._filename()
         return io.BytesIO(data)
+
+    def _bytes(self):
+        """The export made now, on the caller's thread (tests; the page goes through `OffLoop`)."""
+        return self._deliver(self._make())
 
     def __panel__(self):
         return pn.Row(pn.widgets.Select.from_param(self.param.fmt, label="", width=160), self.download,
@@ -90,18 +162,11 @@ class ViewExportBar(ExportBar):
         self.view, self.titles = view, titles
         super().__init__(plot, view.session, **params)
 
-    def _bytes(self):
-        try:
-            data = self.view.export(self.plot, self.fmt)
-        except InputError as exc:
-            self.session.notify("warning", f"Nothing to export: {exc}")
-            data = f"Nothing to export: {exc}\n".encode()
-        except Exception as exc:  # a failed render must still answer the click
-            self.session.notify("danger", f"Export of the {self.titles[self.plot]} as {self.fmt.upper()} failed: "
-                                          f"{type(exc).__name__}")
-            data = f"Export failed: {type(exc).__name__}\n".encode()
-        self.download.filename = self._filename()
-        return io.BytesIO(data)
+    def _title(self) -> str:
+        return self.titles[self.plot]
+
+    def _render(self, fmt: str) -> bytes:
+        return self.view.export(self.plot, fmt)
 
 
 def framewise(obj):

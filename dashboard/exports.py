@@ -22,6 +22,7 @@ from dashboard import budget
 from dashboard import units as U
 from dashboard.plots.results import placement, static_profile, sweep_curve, wob_series
 from dashboard.plots.well import string_diagram, trajectory_frame, trajectory_plots
+from dashboard.runs.queue import LOOP_BEAT
 from dashboard.sentences import human, recommendation, recommended_words, shown_value
 from dashboard.state import QUANTITIES, value_of
 from engine import csvsafe
@@ -120,6 +121,9 @@ def render(obj, fmt: str) -> bytes:
     """PNG / SVG (matplotlib) or standalone HTML (bokeh, inline JS) bytes of a HoloViews object."""
     import holoviews as hv
 
+    # Off the loop (common.OffLoop) this holds Python's GIL for seconds (matplotlib is mostly Python): between
+    # figures it lets the server's event loop catch up first when that is behind (runs.queue.LoopBeat).
+    LOOP_BEAT.give_way()
     buf = io.BytesIO()
     if fmt in ("png", "svg"):
         with _MPL_LOCK, warnings.catch_warnings():

@@ -6,7 +6,6 @@ the data behind its exports.
 """
 from __future__ import annotations
 
-import io
 import os
 
 import pandas as pd
@@ -104,20 +103,16 @@ class MapExportBar(ExportBar):
         self._figure, self._frame = figure, frame
         super().__init__(plot, session, **params)
 
-    def _bytes(self):
-        try:
-            if self.fmt == "csv":
-                data = exports.csv_bytes(self._frame())
-            elif self.fmt in ("png", "svg"):
-                exports.load_matplotlib()  # before the figure is built: its matplotlib options must exist
-                data = exports.render(self._figure("matplotlib"), self.fmt)
-            else:
-                data = exports.render(self._figure("bokeh"), self.fmt)
-        except InputError as exc:
-            self.session.notify("warning", f"Nothing to export: {exc}")
-            data = f"Nothing to export: {exc}\n".encode()
-        self.download.filename = self._filename()
-        return io.BytesIO(data)
+    def _render(self, fmt: str) -> bytes:
+        if fmt == "csv":
+            return exports.csv_bytes(self._frame())
+        if fmt in ("png", "svg"):
+            exports.load_matplotlib()  # before the figure is built: its matplotlib options must exist
+            return exports.render(self._figure("matplotlib"), fmt)
+        return exports.render(self._figure("bokeh"), fmt)
+
+    def _title(self) -> str:
+        return {"map": "design map", "band": "uncertainty band"}.get(self.plot, self.plot)
 
 
 class MapView(pn.viewable.Viewer):

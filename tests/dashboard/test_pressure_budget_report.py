@@ -76,8 +76,9 @@ def test_the_report_warns_of_the_pump_limit_the_flow_rate_and_the_mwd_band(app):
 
 
 def test_the_budget_exports_as_csv_png_svg_and_html(app):
-    """The budget's CSV has every term the engine computed plus the total and the pump limit, in display units
-    (the terms add up to the total); PNG, SVG and HTML are the bar chart with the pump limit's line."""
+    """The budget's CSV has every term the engine computed plus the total and the pump limit (when given), in
+    display units, no blank cell (the terms add up to the total); PNG, SVG and HTML are the bar chart with the
+    pump limit's line."""
     s = app.session
     assert s.update({"rig.max_pump_pressure": "3000 psi"}), s.alert
     s.units = "field"
@@ -89,12 +90,14 @@ def test_the_budget_exports_as_csv_png_svg_and_html(app):
     assert terms[col].sum() == pytest.approx(frame.loc[frame["part"] == "Total", col].item(), rel=1e-9)
     assert frame.loc[frame["part"] == "Total", col].item() == pytest.approx(b.total / 6894.757293168, rel=1e-9)
     assert frame.loc[frame["part"] == "Pump limit", col].item() == pytest.approx(3000, rel=1e-9)
-    assert "length (ft)" in frame.columns
+    assert frame.notna().all().all() and terms["term"].str.contains(r"\d ft$").sum() >= 3  # sections' lengths
     assert exports.export("pressure", "png", s).startswith(b"\x89PNG")
     svg = exports.export("pressure", "svg", s).decode()
     assert "Pressure drop (psi)" in svg and "pump limit 3000 psi" in svg
     assert exports.export("pressure", "html", s).startswith(b"<!DOCTYPE html>")
     assert exports.filename("pressure", "csv", s).startswith("detf_pressure_")
+    assert s.update({"rig.max_pump_pressure": None}), s.alert
+    assert "Pump limit" not in exports.export("pressure", "csv", s).decode()
 
 
 def test_a_list_of_tools_gets_a_row_per_tool():
