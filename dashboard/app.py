@@ -13,7 +13,7 @@ import io
 import panel as pn
 
 from dashboard import exports, panel_fix, uploads
-from dashboard.common import Note, Text
+from dashboard.common import Note, OffLoop, Text
 from dashboard.forms import install_typing_guard
 from dashboard.runs.jobs import detf_job, sweep_job, sweeps_job
 from dashboard.runs.runner import Runner, warm_up_in_background
@@ -79,7 +79,8 @@ class App(pn.viewable.Viewer):
             callback=self._case_file, filename="detf_case.json", label="Save case (JSON)",
             color="default", sizing_mode="stretch_width", css_classes=["detf-save-case"])
         self.report_download = pn.widgets.FileDownload(
-            callback=self._report, filename="detf_report.html", label="One-page report (HTML)",
+            callback=OffLoop(s, self._report, label="Report").download, filename="detf_report.html",  # off the loop
+            label="One-page report (HTML)",
             color="success", sizing_mode="stretch_width")
         self.reset_button = pn.widgets.Button(label="Back to the study case", color="light",
                                               sizing_mode="stretch_width")
