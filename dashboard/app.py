@@ -13,10 +13,11 @@ import io
 import panel as pn
 
 from dashboard import exports, panel_fix, uploads
-from dashboard.common import Note, OffLoop, Text
+from dashboard.common import Note, OffLoop
 from dashboard.forms import install_typing_guard
 from dashboard.runs.jobs import detf_job, sweep_job, sweeps_job
 from dashboard.runs.runner import Runner, warm_up_in_background
+from dashboard.runs.status import batched, progress_line
 from dashboard.state import QUANTITIES, SWEEPABLE, Session, read_case_upload
 from dashboard.sweep_settings import SweepSettings
 from dashboard.text import plain, quote
@@ -70,8 +71,9 @@ class App(pn.viewable.Viewer):
         self.sweeps = SweepView(s, self.sweep_settings, self.sweep_button, self.runner)
 
         # Chunked and capped on the server too (a 25 MB case in one websocket message dropped the session).
+        self.case_task = uploads.UploadTask("Case", on_cancel=self._case_cancelled)  # progress and Cancel
         self.case_upload = uploads.BoundedDropper(
-            MAX_CASE_BYTES, on_refused=self._case_too_large, accepted_filetypes=[],
+            MAX_CASE_BYTES, on_refused=self._case_too_large, on_chunk=self.case_task.receiving, accepted_filetypes=[],
             multiple=False, layout="compact", sizing_mode="stretch_width", height=70, label="Open case (JSON)",
             css_classes=["detf-case-dropper", "detf-open-case"])
         self.case_upload.param.watch(self._on_case_upload, "value")
@@ -122,9 +124,16 @@ class App(pn.viewable.Viewer):
         label = f"{QUANTITIES[sweep['key']][0]} sweep"
         return self.runner.start([sweep_job(self.session.case, sweep, "sweep", label)], blocking=blocking)
 
+    def set_units(self, system: str) -> None:
+        """The SI/field switch: every view's changes in one message and one walk of the document (`batched`)."""
+        if system != self.session.units:
+            with batched():
+                self.session.units = system
+
     def reset(self) -> None:
         """Back to the study case: nothing of the well before stays (`Session.case_changed`)."""
-        self.session.reset_to_study()
+        with batched():
+            self.session.reset_to_study()
 
     def _on_case_changed(self, event) -> None:
         """Another well: a run still going was for the old one, and its results must not land on the new one."""
@@ -137,11 +146,19 @@ class App(pn.viewable.Viewer):
                 data = data.encode("utf-8")
             name = name or "case.json"
             # Read and checked in a worker thread (a case of 10 MB is seconds of parsing), applied on the loop.
-            uploads.off_loop(lambda data=data, name=name: read_case_upload(data, name),
-                             lambda read, data=data, name=name: self.session.load_case_bytes(data, name, read),
-                             lambda exc, data=data, name=name: self.session.load_case_bytes(data, name, exc))
+            self.case_task.read(name, lambda data=data, name=name: read_case_upload(data, name),
+                                lambda read, data=data, name=name: self._open_case(data, name, read),
+                                lambda exc, data=data, name=name: self._open_case(data, name, exc))
         if event.new:
             event.obj.value = {}  # nothing of the upload kept in the widget
+
+    def _open_case(self, data, name, read) -> None:
+        with batched():  # a new well redraws every view: one message, one walk of the document
+            self.session.load_case_bytes(data, name, read)
+
+    def _case_cancelled(self, name) -> None:
+        self.case_upload.drop(name)
+        self.session.notify("warning", f"Case {quote(name, 80)!r}: upload cancelled, the case is unchanged.")
 
     def _case_too_large(self, name, size):
         self.session.notify("danger", f"Case {quote(name, 80)!r} not opened: more than "
@@ -173,21 +190,21 @@ class App(pn.viewable.Viewer):
     # ------------------------------------------------------------------ layout
     def sidebar(self):
         s, r = self.session, self.runner
-        units = pn.widgets.RadioButtonGroup.from_param(s.param.units, options={"SI (m, kN)": "si",
-                                                                                "Field (ft, klbf)": "field"},
-                                                       color="primary", variant="outline",
-                                                       sizing_mode="stretch_width", name="Units")
+        units = pn.widgets.RadioButtonGroup(options={"SI (m, kN)": "si", "Field (ft, klbf)": "field"},
+                                            value=s.units, color="primary", variant="outline",
+                                            sizing_mode="stretch_width", name="Units")
+        units.param.watch(lambda e: self.set_units(e.new), "value")
+        s.param.watch(lambda e: setattr(units, "value", e.new), "units")
         return [
             pn.pane.Markdown("**Units**", margin=(0, 10)), units,
             pn.Row(self.run_button, self.cancel_button, sizing_mode="stretch_width"),
-            pn.indicators.Progress(value=r.param.progress, max=100, sizing_mode="stretch_width", height=16,
-                                   bar_color="primary"),
-            # Text: the status changes with every progress report, of every session; a plain Markdown pane
-            # re-sent its stylesheets each time (a whole-document walk in Bokeh on the shared event loop).
-            Text(r.param.status.rx.pipe(plain), sizing_mode="stretch_width", margin=(0, 10), name="status"),
+            # One pane for the bar and the status text: a progress report is one Bokeh change, not two
+            # (`runs.status`); a Text: a plain Markdown pane re-sent its stylesheets with every report.
+            progress_line(r, sizing_mode="stretch_width", margin=(0, 10), name="status",
+                          css_classes=["detf-run-status"]),
             pn.layout.Divider(),
             pn.pane.Markdown("**Case file** (the engine's JSON)", margin=(0, 10)),
-            self.case_download, self.case_upload, self.reset_button,
+            self.case_download, self.case_upload, self.case_task.panel(), self.reset_button,
             pn.layout.Divider(),
             pn.pane.Markdown("**For the well plan**", margin=(0, 10)), self.report_download,
             pn.pane.Markdown("Each plot has its own Export button (PNG, SVG, HTML, CSV).",
@@ -222,7 +239,8 @@ class App(pn.viewable.Viewer):
 
     def load_tab(self, index: int) -> None:
         """Put tab `index`'s view in place (once), and tell the views that redraw only on screen which one is."""
-        self._tell_on_screen(index)
+        with batched():  # a view catching up on its tab: one message
+            self._tell_on_screen(index)
         if index in self._tab_loaded or not 0 <= index < len(self._tab_slots):
             return
         self._tab_loaded.add(index)

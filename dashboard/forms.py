@@ -23,6 +23,7 @@ import param
 
 from dashboard import units as U
 from dashboard.state import QUANTITIES, Session, schema_entry, value_of
+from dashboard.runs.status import batched
 from engine.errors import InputError
 from engine.units import shorten
 
@@ -259,7 +260,7 @@ class QuantityForm(pn.viewable.Viewer):
                     return
                 new = si
             changes[self.FIELDS[e.name]] = new
-        with pn.io.hold():  # every view's changes for this edit go to the browser as one message
+        with batched():  # every view's changes for this edit: one message, at most one walk of the document
             self._last_ok = self.session.update(changes)
         if not self._last_ok:
             alert = self.session.alert
@@ -331,7 +332,7 @@ class QuantityForm(pn.viewable.Viewer):
             shown = getattr(box, "_detf_shown", None)
             if event.new == shown:
                 return  # our own redraw, not a user edit
-            with pn.io.hold():  # the box, the case's views and the message: one message to the browser
+            with batched():  # the box, the case's views and the message: one message to the browser
                 self.type_text(name, event.new)
                 if box.value == event.new and shown != event.new:
                     box.resend()  # the box keeps the typed text: make sure no earlier write-back stays over it

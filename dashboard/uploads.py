@@ -7,13 +7,20 @@ small (`CHUNK_BYTES`), so no single websocket message comes near `panel serve --
 
 `off_loop` parses an upload in a worker thread with a time limit and hands the result back on the session's
 event loop, so one user's upload never holds up another user's page.
+
+`UploadTask` is an upload's progress and Cancel on the page: the chunks as they arrive (`BoundedDropper`'s
+`on_chunk`), then the read in a worker thread, then the result applied. Cancel at any stage drops what was
+received and ignores the read's result when it comes (a reader cannot be stopped mid-file, but its own bounds
+end it within seconds), so the previous trajectory / case stays as it was.
 """
 from __future__ import annotations
 
 import logging
 import threading
+import time
 
 import panel as pn
+import param
 
 log = logging.getLogger(__name__)
 
@@ -25,12 +32,13 @@ class BoundedDropper(pn.widgets.FileDropper):
     """A FileDropper that refuses (server side) a file larger than `max_bytes`, calling `on_refused(name, size)`
     on the event loop, and keeps nothing of it."""
 
-    def __init__(self, max_bytes: int, on_refused=None, **params):
+    def __init__(self, max_bytes: int, on_refused=None, on_chunk=None, **params):
         params.setdefault("max_file_size", f"{max(1, max_bytes // 2**20)}MB")
         params.setdefault("chunk_size", CHUNK_BYTES)
         super().__init__(**params)
         self.max_bytes = max_bytes
         self.on_refused = on_refused
+        self.on_chunk = on_chunk  # on_chunk(name, chunk, total_chunks) as each chunk arrives (progress)
         self._received: dict[str, int] = {}
         self._refused: set[str] = set()
 
@@ -57,17 +65,29 @@ class BoundedDropper(pn.widgets.FileDropper):
         self._received[name] = size
         if chunk == data.get("total_chunks"):
             self._received.pop(name, None)
+        if self.on_chunk is not None:
+            self.on_chunk(name, int(chunk or 1), int(data.get("total_chunks") or 1))
         return super()._process_event(event)
 
+    def drop(self, name: str) -> None:
+        """Forget the file `name` now (Cancel): what was received goes, and its further chunks are ignored."""
+        self._received.pop(name, None)
+        self._file_buffer.pop(name, None)
+        self._refused.add(name)
 
-def off_loop(work, on_result, on_error, timeout: float = PARSE_SECONDS) -> None:
+
+def off_loop(work, on_result, on_error, timeout: float = PARSE_SECONDS, blocking: bool | None = None) -> None:
     """Run `work()` in a thread; then `on_result(value)` or `on_error(exception)` on the session's event loop.
 
-    Without a server (tests, notebooks) it runs here and now. A `work` still running after `timeout` s is
-    reported as an error (TimeoutError) and its late result is ignored.
+    Without a server (tests, notebooks) it runs here and now (`blocking=False`: in a thread all the same, the
+    answer given from that thread, as the Runner does without a server). A `work` still running after
+    `timeout` s is reported as an error (TimeoutError) and its late result is ignored.
     """
     doc = pn.state.curdoc
-    if doc is None or getattr(doc, "session_context", None) is None:
+    served = doc is not None and getattr(doc, "session_context", None) is not None
+    if blocking is None:
+        blocking = not served
+    if blocking:
         try:
             value = work()
         except Exception as exc:  # the caller decides what to show
@@ -85,6 +105,9 @@ def off_loop(work, on_result, on_error, timeout: float = PARSE_SECONDS) -> None:
             if done.is_set():
                 return  # already answered (the other of result / timeout came first)
             done.set()
+        if not served:
+            fn()
+            return
         with set_curdoc(doc):
             pn.state.execute(fn, schedule=True)
 
@@ -110,3 +133,89 @@ def refusal_reason(exc: Exception) -> str:
 
     return str(exc) if isinstance(exc, (InputError, TimeoutError)) else f"unreadable ({type(exc).__name__})"
 
+
+
+class UploadTask(param.Parameterized):
+    """One upload box's progress and Cancel: receiving (by chunks), reading (in a worker thread), applying.
+
+        task = UploadTask("Survey")
+        dropper = BoundedDropper(..., on_chunk=task.receiving)
+        task.read(name, work, on_result, on_error)   # work() off the loop; on_result(value) on it
+        task.cancel()                                # nothing of the upload is applied; `on_cancel(name)`
+
+    `progress` (0-100) and `status` are shown by `runs.status.progress_line`; the first 60 % is the chunks
+    received, the read then holds at 60-90 % (a reader reports no progress of its own), 100 % when applied.
+    """
+
+    running = param.Boolean(default=False, doc="An upload is being received or read.")
+    progress = param.Integer(default=0, bounds=(0, 100), doc="Progress of the upload, percent.")
+    status = param.String(default="", doc="What the upload is doing, for the user.")
+
+    RECEIVED = 60  # percent of the bar when every chunk has arrived
+
+    def __init__(self, what: str, on_cancel=None, **params):
+        super().__init__(**params)
+        self.what = what  # "Survey", "Case": the message's first word
+        self.on_cancel = on_cancel  # on_cancel(name): the view drops its dropper's state, says so
+        self.file = ""
+        self._ticket = 0  # which read is current: a cancelled read's late answer carries an older ticket
+        self._started = 0.0
+
+    def receiving(self, name: str, chunk: int, total: int) -> None:
+        """A chunk of `name` arrived (on the event loop)."""
+        if chunk <= 1:
+            self._ticket += 1
+            self.file, self._started = name, time.monotonic()
+        if not self.running or self.file != name:
+            self.file = name
+            self.running = True
+        self.param.update(progress=int(self.RECEIVED * chunk / max(total, 1)),
+                          status=f"{self.what} {name!r}: received {chunk} of {total} part{'s' if total > 1 else ''}…")
+
+    def read(self, name: str, work, on_result, on_error, blocking: bool | None = None) -> None:
+        """Read the upload off the event loop (`off_loop`); `on_result` / `on_error` run unless cancelled."""
+        if self.file != name or not self.running:
+            self._ticket += 1
+            self.file, self._started = name, time.monotonic()
+        ticket = self._ticket
+        self.param.update(running=True, progress=self.RECEIVED, status=f"{self.what} {name!r}: reading…")
+
+        def answer(fn, read: bool):
+            def apply(value):
+                if ticket != self._ticket:
+                    return  # cancelled (or another upload started): nothing of this one is applied
+                self.param.update(progress=90, status=f"{self.what} {name!r}: applying…")
+                try:
+                    fn(value)
+                finally:
+                    took = f"{time.monotonic() - self._started:.1f} s"
+                    self._done(ticket, f"{self.what} {name!r}: " + (f"read in {took}." if read else
+                                                                     "not read (see the message above)."))
+            return apply
+        off_loop(work, answer(on_result, True), answer(on_error, False), blocking=blocking)
+
+    def _done(self, ticket: int, text: str) -> None:
+        if ticket == self._ticket:
+            self.param.update(running=False, progress=100, status=text)
+
+    def cancel(self) -> None:
+        """Stop the upload: its chunks are dropped, a read's answer is ignored, the previous state stays."""
+        if not self.running:
+            return
+        self._ticket += 1
+        name = self.file
+        self.param.update(running=False, progress=0, status=f"{self.what} {name!r}: cancelled, nothing changed.")
+        if self.on_cancel is not None:
+            self.on_cancel(name)
+
+    def panel(self, **params):
+        """The bar with the status, and the Cancel button (enabled while the upload goes on)."""
+        from dashboard.runs.status import progress_line
+
+        button = pn.widgets.Button(label="Cancel upload", color="warning", width=130,
+                                   disabled=self.param.running.rx.not_(),
+                                   css_classes=[f"detf-cancel-upload-{self.what.lower()}"])
+        button.on_click(lambda e: self.cancel())
+        line = progress_line(self, sizing_mode="stretch_width", margin=(0, 10),
+                             css_classes=[f"detf-upload-status-{self.what.lower()}"])
+        return pn.Row(line, button, sizing_mode="stretch_width", **params)

@@ -21,6 +21,10 @@ from engine import study
 from engine.errors import InputError
 
 log = logging.getLogger(__name__)
+# One line per finished run in the server's log (its engine work against its wall time), whatever the root
+# logger's level (panel serve sets only Bokeh's): benchmarks/bench_dashboard.py reads it.
+timing_log = logging.getLogger("detf.timing")
+timing_log.setLevel(logging.INFO)
 
 CLOSED_TAB_GRACE_S = 1.0  # a run whose tab has had no connection this long stops (a reload reconnects sooner)
 
@@ -56,6 +60,8 @@ class Runner(param.Parameterized):
         self._cancel = threading.Event()
         self._thread: threading.Thread | None = None
         self._last_post = self._last_partial = 0.0
+        self._post_lock = threading.RLock()  # RLock: without a server a post runs its fn at once, which may post
+        self._pending = None  # the latest progress report, waiting for its turn (see post)
         self._closed = False
         self.queue = QUEUE
         if self._doc is not None:
@@ -98,14 +104,43 @@ class Runner(param.Parameterized):
                 cancel.set()
 
     # -------------------------------------------------------------- posting to the session
+    PROGRESS_INTERVAL_S = 0.4  # progress reports reach the page at most this often (the latest one always does)
+
     def post(self, fn, *, throttle: bool = False) -> None:
-        """Run `fn` on the session's event loop (or now, without a server). Throttled posts (progress)
-        are dropped if the last one was under 0.15 s ago."""
-        if throttle:
-            now = time.monotonic()
-            if now - self._last_post < 0.15:
+        """Run `fn` on the session's event loop (or now, without a server). Throttled posts (progress) go at
+        most once per PROGRESS_INTERVAL_S: one that comes sooner waits and is replaced by any later one, so the
+        latest report is always shown, and a plain post (a job starting, the end) drops a waiting report.
+        Each report costs the shared event loop a Bokeh change and a websocket message (≈ 20-50 ms on this
+        machine under load): a report every 0.15 s took 1.7 s of a 2.8 s Run's loop time."""
+        if not throttle:
+            with self._post_lock:
+                self._pending = None  # a newer state than the waiting report
+                self._send(fn)
+            return
+        now = time.monotonic()
+        with self._post_lock:
+            waiting = self._pending is not None
+            self._pending = fn
+            if waiting:
+                return  # the timer already set sends this one
+            wait = self._last_post + self.PROGRESS_INTERVAL_S - now
+            if wait <= 0:
+                self._pending = None
+                self._last_post = now
+                self._send(fn)
                 return
-            self._last_post = now
+        timer = threading.Timer(wait, self._send_pending)
+        timer.daemon = True
+        timer.start()
+
+    def _send_pending(self) -> None:
+        with self._post_lock:
+            fn, self._pending = self._pending, None
+            if fn is not None:
+                self._last_post = time.monotonic()
+                self._send(fn)
+
+    def _send(self, fn) -> None:
         if self._closed:
             return  # the session is gone: nothing to show
         if self._doc is None:
@@ -180,6 +215,7 @@ class Runner(param.Parameterized):
                 self.queue.release(1)
 
     def _compute(self, jobs, cancel, total, done_before, case, staged, t0, cached) -> None:
+        engine_s = 0.0  # wall time inside the jobs' compute (the engine's work), for the server log
         for i, job in enumerate(jobs):
             prefix = f"{job.label}" + (f" (step {i + 1}/{len(jobs)})" if len(jobs) > 1 else "")
 
@@ -192,7 +228,8 @@ class Runner(param.Parameterized):
                 text = f"{prefix}: " + (text or f"{done:.0f} of ~{n:.0f} simulated s")
                 self.post(lambda: self._progress(cancel, int(100 * frac), text), throttle=True)
 
-            self.post(lambda prefix=prefix: self._progress(cancel, None, f"{prefix}…"))
+            start = int(100 * done_before / total)
+            self.post(lambda prefix=prefix, start=start: self._progress(cancel, start, f"{prefix}…"))
             # A parallel job borrows a free slot for its second thread, only for as long as it runs: the
             # one-thread jobs (the DETF pair) must not keep a slot idle that a waiting user could use.
             borrowed = self.queue.borrow(1) if job.parallel and not cached else 0
@@ -211,14 +248,18 @@ class Runner(param.Parameterized):
                     return job.compute(progress, cancel, **kwargs)
                 finally:
                     self.queue.release(borrowed)
+            started = time.perf_counter()
             ok, result = self._attempt(job, compute)
             if not ok:
                 return
+            engine_s += time.perf_counter() - started
             done_before += job.seconds
             staged.update(result if job.result_name is None else {job.result_name: result})
             if i + 1 < len(jobs):
                 self._post_partial(cancel, staged, case)  # this job's result on screen while the next runs
         elapsed = time.perf_counter() - t0
+        # benchmarks/bench_dashboard.py reads this line: a Run's click-to-done against its engine work
+        timing_log.info("run timing: engine %.3f s, done in %.3f s%s", engine_s, elapsed, " (cache)" if cached else "")
         self._finish("success", f"Done in {elapsed:.1f} s" + (" (from cache)" if cached else "") + ".",
                      results=staged, case=case)
 
@@ -237,7 +278,7 @@ class Runner(param.Parameterized):
                                    "Previous results kept.")
         return False, None
 
-    PARTIAL_INTERVAL_S = 0.3  # a streaming sweep redraws at most this often (the last points come with its end)
+    PARTIAL_INTERVAL_S = 0.5  # a streaming sweep redraws at most this often (the last points come with its end)
 
     def _post_partial(self, cancel, staged, case, job=None, rows=None, throttle=False) -> None:
         """Show the finished jobs' results and, with `job`, its `rows` so far (throttled: at most one redraw

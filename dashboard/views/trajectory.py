@@ -9,6 +9,7 @@ from dashboard import uploads
 from dashboard.common import HEADER_WRAP, ExportBar, Live, Text
 from dashboard.forms import QuantityForm, TypedBox, quantity
 from dashboard.plots.well import section_azimuth, trajectory_frame, trajectory_plots
+from dashboard.runs.status import batched
 from dashboard.text import plain, quote
 from engine.readers.surveys import read_survey
 from engine.readers.tables import MAX_SURVEY_BYTES
@@ -28,6 +29,9 @@ class TrajectoryView(QuantityForm):
     def __init__(self, session, **params):
         super().__init__(session, **params)
         self.upload_box = pn.Column(sizing_mode="stretch_width", margin=0)
+        # The upload's progress (parts received, reading, applying) and its Cancel: nothing of a cancelled
+        # survey is applied, the previous trajectory stays.
+        self.upload_task = uploads.UploadTask("Survey", on_cancel=self._upload_cancelled)
         self._new_dropper()
         self.azimuth_box = TypedBox(label=self.param.vs_azimuth.label, width=200,
                                     description=self.param.vs_azimuth.doc, css_classes=["detf-vs-azimuth"])
@@ -56,6 +60,7 @@ class TrajectoryView(QuantityForm):
         # Not after this dropper's own survey: replaced while FilePond finishes its upload, it raised errors
         # in the page.
         self._own_upload = False
+        self._behind = False  # off screen, a redraw waits here until the tab is shown (on_screen)
         session.param.watch(lambda e: None if self._own_upload else self._new_dropper(), ["case_changed"])
         self._show_azimuth()
 
@@ -66,7 +71,8 @@ class TrajectoryView(QuantityForm):
         good surveys. The extension is checked here and the engine's reader decides; the size limit stays
         in the browser."""
         self.upload = uploads.BoundedDropper(
-            MAX_SURVEY_BYTES, on_refused=self._too_large, accepted_filetypes=[], multiple=False,
+            MAX_SURVEY_BYTES, on_refused=self._too_large, on_chunk=self.upload_task.receiving,
+            accepted_filetypes=[], multiple=False,
             layout="compact", sizing_mode="stretch_width", height=90, css_classes=["detf-survey-dropper"])
         self._seen = {}
         self.upload.param.watch(self._on_upload, "value")
@@ -139,13 +145,29 @@ class TrajectoryView(QuantityForm):
         return {"traj": self.session.trajectory, "system": self.session.units, "azimuth": self.vs_azimuth,
                 "bit_depth": self.session.case.bit_depth}
 
-    @staticmethod
-    def _plot(data):
-        return trajectory_plots(data["traj"], data["system"], "bokeh", azimuth=data["azimuth"],
-                                bit_depth=data["bit_depth"])
+    def _plot(self, data):
+        """The three plots of `data`, built once per payload: each of the three live panes takes its own
+        (they were built three times over, once per pane, on every redraw)."""
+        made = getattr(self, "_plotted", None)
+        if made is None or made[0] is not data:
+            made = self._plotted = (data, trajectory_plots(data["traj"], data["system"], "bokeh",
+                                                           azimuth=data["azimuth"], bit_depth=data["bit_depth"]))
+        return made[1]
+
+    def on_screen(self, shown: bool) -> None:
+        """Told by the app which tab is shown: off screen the plots and the table wait (a unit switch or a new
+        case redrew three HoloViews plots here, ≈ 0.2-0.5 s of the event loop, for a tab nobody looked at);
+        they catch up when the tab is shown."""
+        self._on_screen = shown
+        if shown and self._behind:
+            self._refresh()
 
     @param.depends("vs_azimuth", watch=True)
     def _refresh(self, *events):
+        if not getattr(self, "_on_screen", True):
+            self._behind = True
+            return
+        self._behind = False
         payload = self._payload()
         for live in self._lives:
             live.send(payload)
@@ -176,22 +198,31 @@ class TrajectoryView(QuantityForm):
                                               f"(give {', '.join(ACCEPTED)}).")
                 refused = True
                 continue
-            if isinstance(data, str):  # FileDropper decodes text/* uploads as UTF-8: give the reader bytes
-                data = data.encode("utf-8")
-            md_unit = None if self.md_unit == "auto" else self.md_unit
-            # Read in a worker thread (with a time limit): a slow file must not hold up other users' pages.
-            uploads.off_loop(lambda data=data, name=name, md_unit=md_unit: read_survey(data, filename=name,
-                                                                                        md_unit=md_unit),
-                             lambda table, data=data, name=name, md_unit=md_unit: self._survey_read(
-                                 data, name, md_unit, table),
-                             lambda exc, name=name: self._survey_refused(name, exc))
+            self.read_upload(name, data)
         if refused:
             self._new_dropper()  # clear the dropper's green "Upload complete" next to the red refusal
+
+    def read_upload(self, name: str, data, blocking: bool | None = None) -> None:
+        """Read an uploaded survey in a worker thread (with a time limit: a slow file must not hold up other
+        users' pages), then apply it on the event loop, unless the upload was cancelled meanwhile
+        (`upload_task`). `blocking`: as `uploads.off_loop` (tests pass False to cancel a read under way)."""
+        if isinstance(data, str):  # FileDropper decodes text/* uploads as UTF-8: give the reader bytes
+            data = data.encode("utf-8")
+        md_unit = None if self.md_unit == "auto" else self.md_unit
+        self.upload_task.read(name, lambda: read_survey(data, filename=name, md_unit=md_unit),
+                              lambda table: self._survey_read(data, name, md_unit, table),
+                              lambda exc: self._survey_refused(name, exc), blocking=blocking)
+
+    def _upload_cancelled(self, name: str) -> None:
+        self.upload.drop(name)
+        self._new_dropper()
+        self.session.notify("warning", f"Survey {quote(name, 80)!r}: upload cancelled, previous trajectory kept.")
 
     def _survey_read(self, data, name, md_unit, table):
         self._own_upload = True
         try:
-            ok = self.session.upload_survey(data, name, md_unit=md_unit, table=table)
+            with batched():  # a new well redraws every view: one message, one walk of the document
+                ok = self.session.upload_survey(data, name, md_unit=md_unit, table=table)
         finally:
             self._own_upload = False
         if not ok:
@@ -215,7 +246,7 @@ class TrajectoryView(QuantityForm):
             sizing_mode="stretch_width", margin=(0, 10), styles={"font-size": "0.9em"})
         inputs = pn.Column(
             self.name_box,
-            pn.pane.Markdown("#### Survey", margin=(0, 10)), help_text, self.upload_box,
+            pn.pane.Markdown("#### Survey", margin=(0, 10)), help_text, self.upload_box, self.upload_task.panel(),
             pn.Row(pn.widgets.Select.from_param(self.param.md_unit, width=170),
                    self.widget("bit_depth", width=170)),
             self.bit_button,

@@ -36,6 +36,7 @@ the MWD's own drop, temperature and pressure effects on the mud. All values SI: 
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -266,14 +267,20 @@ def _tool_mean_drop(case, q: float) -> tuple[float, str, bool] | None:
             tool.sources.get("mean_pressure_drop", "")
     # No hydraulics: F = ½ Δp A_po and Δp_mean = ½ Δp give Δp_mean = F/A_po, with the pump-open area of the
     # catalogue tool nearest in OD (typical), scaled as ρQ² from the case's flow.
-    from engine.well.hydraulics import load_catalogue, record_si
-
-    records = [record_si(k, r) for k, r in load_catalogue().items()]
-    near = min(records, key=lambda r: abs(r["od"] - case.oscillator.od))
+    near = min(_catalogue_si(), key=lambda r: abs(r["od"] - case.oscillator.od))
     area = near["hydraulics"]["pump_open_area"]
     mean = case.oscillator.force_amplitude / area * ((q / q0) ** 2 if q0 > 0 else 1.0)
     return mean, (f"typical: F/A_po with the force at mud.flow_rate and the pump-open area of the catalogue's "
                   f"{near['name']} ({area:g} m², typical)"), True
+
+
+@functools.lru_cache(maxsize=1)
+def _catalogue_si() -> tuple[dict, ...]:
+    """The catalogue's records in SI, read once per process: converting them through pint took ≈ 35 ms per
+    budget, and `flow_window` makes up to 42 budgets (the dashboard recomputes the advice on every edit)."""
+    from engine.well.hydraulics import load_catalogue, record_si
+
+    return tuple(record_si(k, r) for k, r in load_catalogue().items())
 
 
 def _motor(case, q: float, density: float) -> Term | None:
