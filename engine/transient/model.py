@@ -103,9 +103,11 @@ class Model:
 
     def kernel_args(self) -> tuple:
         """The model's arguments of the single-run kernel `dynamics.advance`, in its order: everything from k
-        to dt (the 23 between the state arrays u, v and the sample count)."""
+        to dt (the 24 between the state arrays u, v and the sample count); the tool as the kernel's one slot
+        of its per-tool arrays (node, pair node, amplitude, ω, phase 0)."""
         return (self.k, self.dt_over_m, self.stick, self.stick_static, self.damp, self.load, self.mass,
-                self.osc_node, self.osc_pair_node, self.osc_amp, self.osc_omega, self.bit_fric,
+                np.array([self.osc_node], dtype=np.int64), np.array([self.osc_pair_node], dtype=np.int64),
+                np.array([self.osc_amp]), np.array([self.osc_omega]), np.zeros(1), self.bit_fric,
                 self.bit_fric_static, self.bit_damp_c, self.wob_th, self.inv_c_rop, self.fixed_bit,
                 self.contact_a, self.contact_b, self.contact_c, self.fric_coef, self.update_contact, self.dt)
 

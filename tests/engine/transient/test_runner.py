@@ -111,8 +111,9 @@ def test_static_friction_holds_a_node_the_kinetic_would_let_slide():
                     load=np.array([[f], [0.0]]))
         out = [np.empty((1, 1)) for _ in range(3)]
         dynamics.advance_batch(u, v, k, args["dt_over_m"], args["stick"], args["stick_static"], args["damp"],
-                               args["load"], np.zeros(1, np.int64), np.ones(1), np.full(1, -1), np.full(1, -1),
-                               np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1),
+                               args["load"], np.zeros(1, np.int64), np.ones(1), np.full((1, 1), -1),
+                               np.full((1, 1), -1), np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)),
+                               np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1),
                                np.zeros(1), np.ones(1, np.bool_), dt, 1, 1, np.array([[0.0, 1.0, 0.0, 0.0]]), *out, 0)
         return v[0, 0]
     assert run(0.0) == 0.0  # at rest: static friction holds

@@ -101,3 +101,34 @@ def test_tools_are_per_run_arrays_of_k_slots(shared_models):
     halves.tool_phase = np.zeros_like(halves.tool_amp)
     halves.advance(0, n)
     assert np.max(np.abs(halves.out[0] - one.out[0])) <= 1e-9 * np.max(np.abs(one.out[0]))
+
+
+def test_single_and_batched_kernels_take_k_tool_slots(shared_models):
+    """The same seam in `dynamics.advance` and `dynamics.advance_batch`: an empty second slot (node −1) gives
+    the one-tool result bit for bit, and one tool as two halves on its node the same run to rounding."""
+    from engine.transient.steppers import BatchGroup
+
+    sps, n = 4, 150
+    m = shared_models[1]  # the pump-open one: a pair node too
+    args = list(m.kernel_args())
+    u, _, (wob, _, _) = _single(m, n, sps)
+    empty = list(args)
+    for i, fill in zip(range(7, 12), (-1, -1, 0.0, 0.0, 0.0)):
+        empty[i] = np.concatenate([args[i], np.full(1, fill, dtype=args[i].dtype)])
+    u2, _, (wob2, _, _) = _single(m, n, sps, tuple(empty))
+    assert np.array_equal(wob, wob2) and np.array_equal(u, u2)
+    halves = list(args)
+    for i in range(7, 12):
+        halves[i] = np.concatenate([args[i], args[i]]) if i != 9 else np.concatenate([args[i], args[i]]) / 2
+    _, _, (wob3, _, _) = _single(m, n, sps, tuple(halves))
+    assert np.max(np.abs(wob3 - wob)) <= 1e-9 * np.max(np.abs(wob))
+    jobs = [Job(i, None, x, True, None, n, True) for i, x in enumerate(shared_models)]
+    one, two = BatchGroup(jobs, m.dt, sps), BatchGroup(jobs, m.dt, sps)
+    two.tool_node = np.concatenate([two.tool_node, np.full_like(two.tool_node, -1)], axis=1)
+    two.tool_pair_node = np.concatenate([two.tool_pair_node, np.full_like(two.tool_pair_node, -1)], axis=1)
+    for name in ("tool_amp", "tool_omega", "tool_phase"):
+        setattr(two, name, np.concatenate([getattr(two, name)] * 2, axis=1))
+    one.advance(0, n)
+    two.advance(0, n)
+    assert np.array_equal(one.out[0], two.out[0])
+    assert np.max(np.abs(one.out[0][1] - wob)) <= 1e-12 * np.max(np.abs(wob))  # and the single kernel's
