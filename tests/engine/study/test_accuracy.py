@@ -6,6 +6,8 @@ wavelength and the tool, accuracy-controlled run length) must put every DETF wit
 (whichever is larger) — on the study's placement sweep (75–450 m every 25 m at 26 kN, 18 Hz), at the
 default tool settings (201 m, 20 kN, 15 Hz), and on a second, synthetic well.
 """
+import sys
+
 import numpy as np
 import pytest
 
@@ -35,11 +37,16 @@ def compare(case, key, values):
 
 
 def test_study_placement_sweep_within_tolerance_of_converged(study_case):
-    """Every placement 75–450 m (26 kN, 18 Hz) with default numerics within 1 % or 0.3 kN of converged."""
+    """Every placement 75–450 m (26 kN, 18 Hz) with default numerics within 1 % or 0.3 kN of converged: on
+    the machine's workers, and on one worker, where the tool runs share one mesh (the union of their tool
+    nodes) and all but the first are warm started from it."""
     case = study_case.with_values({"oscillator.force_amplitude": 26e3, "oscillator.frequency": 18.0})
     fast, ref = compare(case, "oscillator.distance_from_bit", PLACEMENTS)
     bad = [(v, d, r) for v, d, r in zip(PLACEMENTS, fast.table["detf_N"], ref.table["detf_N"]) if not within(d, r)]
     assert not bad
+    one = study.sweep(case, "oscillator.distance_from_bit", PLACEMENTS, workers=1)
+    assert sum(n.startswith("warm started") for n in one.notes) == 1
+    assert all(within(d, r) for d, r in zip(one.table["detf_N"], ref.table["detf_N"]))
     # The default run is the cheaper one, by far.
     assert fast.simulated_time < 0.5 * ref.simulated_time
 
@@ -56,10 +63,15 @@ def test_study_default_tool_within_tolerance_of_converged(study_case):
     assert abs(d.value - r.value) <= d.numerical_error + 2 * d.error
 
 
-def test_second_well_within_tolerance_of_converged():
+def test_second_well_within_tolerance_of_converged(monkeypatch):
     """A synthetic short lateral (tests/conftest.py): placements 75–300 m, default numerics within 1 % or
-    0.3 kN of converged."""
+    0.3 kN of converged; also with the placements in one batch (one worker), all but the first warm started."""
     case = parse_case(short_lateral_document())
     values = [75.0, 150.0, 225.0, 300.0]
     fast, ref = compare(case, "oscillator.distance_from_bit", values)
     assert all(within(d, r) for d, r in zip(fast.table["detf_N"], ref.table["detf_N"]))
+    monkeypatch.setattr(sys.modules["engine.study.sweeps"], "WARM_BATCH_RUNS", 1)
+    warm = study.sweep(case, "oscillator.distance_from_bit", values, workers=1)
+    assert sum(n.startswith("warm started") for n in warm.notes) == 1
+    assert all(within(d, r) for d, r in zip(warm.table["detf_N"], ref.table["detf_N"]))
+
