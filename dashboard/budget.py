@@ -146,9 +146,10 @@ def frame(case, system: str) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def plot(case, system: str, backend: str = "bokeh"):
+def plot(case, system: str, backend: str = "bokeh", fig_inches=(10, 3.4)):
     """A bar chart of the budget's parts and the total (display units), the pump's limit as a red line when the
-    case gives one. A HoloViews object for the page's exports (PNG/SVG via matplotlib, HTML via bokeh)."""
+    case gives one. A HoloViews object for the page's exports (PNG/SVG via matplotlib, HTML via bokeh);
+    `fig_inches` sizes the matplotlib figure (the report's is smaller)."""
     import holoviews as hv
 
     b = of(case)
@@ -160,7 +161,8 @@ def plot(case, system: str, backend: str = "bokeh"):
     title = (f"Standpipe pressure budget at {U.shown(b.flow_rate, 'flow_rate', system)}: "
              f"{U.shown(b.total, P, system)}")
     top = max(v for _, v in rows)
-    size = {"fig_inches": (10, 3.4), "aspect": 3.0} if backend == "matplotlib" else {"height": 340, "responsive": True}
+    size = ({"fig_inches": fig_inches, "aspect": fig_inches[0] / fig_inches[1] * 0.85} if backend == "matplotlib"
+            else {"height": 340, "responsive": True})
     if b.max_pump_pressure is not None:
         top = max(top, U.to_display(b.max_pump_pressure, P, system))
         title += f" (pump limit {U.shown(b.max_pump_pressure, P, system)}, red line)"
@@ -173,9 +175,21 @@ def plot(case, system: str, backend: str = "bokeh"):
     return (bars * line).opts(title=title, backend=backend, **size)
 
 
+def notes(case, system: str) -> list[str]:
+    """What the budget assumes and leaves out (for the report's notes), in `system`'s units; [] when it cannot
+    be made (the budget's section says why)."""
+    from engine.errors import InputError
+
+    try:
+        return [f"Pressure budget: {in_display(n, system)}" for n in of(case).notes]
+    except InputError:
+        return []
+
+
 def report_html(case, system: str, figure) -> str:
-    """The report's pressure-budget section: the table (part, pressure drop, share, what it is), the total
-    against the pump's limit, the bar chart (`figure(obj)` inlines it as SVG) and the warnings in red."""
+    """The report's pressure-budget section: the warnings in red, the table (part, pressure drop, share) with the
+    total against the pump's limit beside the bar chart (`figure(obj)` inlines it as SVG), and the flow-rate
+    window. What the budget leaves out goes to the report's notes (`notes`)."""
     import html
 
     from engine.errors import InputError
@@ -188,25 +202,28 @@ def report_html(case, system: str, figure) -> str:
                 "</section>")
     total = b.total
     unit = U.label(P, system)
-    rows = "".join(f"<tr><td>{esc(name)}</td><td class='num'>{esc(U.shown(p, P, system).split()[0])}</td>"
-                   f"<td class='num'>{100 * p / total if total else 0:.0f} %</td>"
-                   f"<td>{esc(in_display(what, system))}</td></tr>" for name, _, p, what in parts(b))
+    # Each part's detail (its sections, the tool's source) is in the CSV export: short rows keep the report short.
+    rows = "".join(f"<tr><td>{esc(name)}{esc(f' ({what})') if what.endswith(' sections') else ''}</td>"
+                   f"<td class='num'>{esc(U.shown(p, P, system).split()[0])}</td>"
+                   f"<td class='num'>{100 * p / total if total else 0:.0f} %</td></tr>" for name, _, p, what in parts(b))
     limit = ("none given (not checked)" if b.max_pump_pressure is None else
              f"{U.shown(b.max_pump_pressure, P, system)} — "
              + ("ABOVE the limit" if total > b.max_pump_pressure else
                 f"{100 * total / b.max_pump_pressure:.0f} % of it"))
     rows += (f"<tr><td><b>Total (standpipe)</b></td><td class='num'><b>{esc(U.shown(total, P, system).split()[0])}"
-             f"</b></td><td class='num'>100 %</td><td>at {esc(U.shown(b.flow_rate, 'flow_rate', system))}</td></tr>"
-             f"<tr><td>Pump pressure limit</td><td colspan='3'>{esc(limit)}</td></tr>")
+             f"</b></td><td class='num'>100 %</td></tr>"
+             f"<tr><td>Pump pressure limit</td><td colspan='2'>{esc(limit)}</td></tr>")
     try:
         win = window(case)
         found, advice = warnings(case, b, win, system), window_text(win, system)
     except InputError as exc:
         found, advice = [for_driller(f"the flow-rate window was not computed: {exc}")], ""
     warn = "".join(f"<p class='stale'>Warning: {esc(w)}.</p>" for w in found)
-    notes = "".join(f"<li>{esc(in_display(n, system))}</li>" for n in b.notes)
+    # Table and chart side by side: the report stays on as few A4 pages as before the budget came in.
     return (f"<section><h2>Pressure budget (standpipe, {esc(U.shown(b.flow_rate, 'flow_rate', system))})</h2>"
-            f"{warn or '<p>No pump, flow-rate or MWD warning.</p>'}"
+            f"{warn or '<p>No pump, flow-rate or MWD warning.</p>'}<div class='cols'>"
             f"<table class='budget'><tr><th>part</th><th class='num'>Δp ({esc(unit)})</th><th class='num'>share</th>"
-            f"<th>what</th></tr>{rows}</table>{figure(plot(case, system, 'matplotlib'))}"
-            f"<p class='muted'>{esc(advice)}</p><ul class='notes'>{notes}</ul></section>")
+            f"</tr>{rows}</table>"
+            f"<div class='budget-fig'>{figure(plot(case, system, 'matplotlib', fig_inches=(6.5, 2.4)))}</div>"
+            f"</div><p class='muted'>{esc((advice + ' What the budget leaves out: see the notes.').strip())}</p>"
+            "</section>")

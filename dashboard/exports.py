@@ -298,7 +298,8 @@ table { border-collapse: collapse; font-size: 8.5pt; } td, th { padding: 0.5mm 1
         text-align: left; vertical-align: top; } td.num, th.num { text-align: right; }
 .header td:first-child { color: #555; padding-right: 4mm; }
 .cols { display: flex; gap: 6mm; } .figure { break-inside: avoid; page-break-inside: avoid; }
-.figure svg { width: 100%; height: auto; max-height: 72mm; display: block; }
+.figure svg { width: 100%; height: auto; max-height: 64mm; display: block; }
+.budget-fig { flex: 0 0 58%; } .budget-fig svg { max-height: 42mm; }
 h2 { break-after: avoid; page-break-after: avoid; } tr { break-inside: avoid; }
 /* Sections may break between their parts (a figure never): a section kept whole left half pages empty. */
 .notes li { font-size: 8pt; color: #555; }
@@ -413,8 +414,8 @@ def report_html(session, calibration=None) -> bytes:
         for row in string_df.itertuples(index=False))
     string_head = "".join(f"<th>{esc(c)}</th>" for c in string_df.columns)
     survey_notes = list(dict.fromkeys(list(getattr(session, "survey_notes", [])) + list(traj.notes)))
-    notes = [n for n in dict.fromkeys(list(case.notes) + (list(session.placement.notes) if session.placement else []))
-             if n not in survey_notes]
+    notes = [n for n in dict.fromkeys(list(case.notes) + (list(session.placement.notes) if session.placement else [])
+                                      + budget.notes(case, s)) if n not in survey_notes]
     last = float(case.survey.md[-1])
     ext = case.bit_depth - last
     survey_text = (f"{esc(getattr(session, 'survey_source', '') or 'case file')}: {len(case.survey.md)} stations to "

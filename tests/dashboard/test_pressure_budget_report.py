@@ -29,7 +29,8 @@ def _section(page: str) -> str:
 
 def _cells(section: str) -> dict:
     rows = re.findall(r"<tr><td>(?:<b>)?([^<]+)(?:</b>)?</td><td class='num'>(?:<b>)?([^<]+)(?:</b>)?</td>", section)
-    return {name: float(v.replace(",", "")) for name, v in rows}
+    # "String bore (5 sections)" -> "String bore": the part, without its count of sections
+    return {re.sub(r" \(\d+ sections\)$", "", name): float(v.replace(",", "")) for name, v in rows}
 
 
 @pytest.mark.parametrize("system", ["si", "field"])
@@ -50,7 +51,7 @@ def test_the_report_carries_the_budget_table_and_bar_chart_in_display_units(app,
     parts = sum(v for k, v in cells.items() if not k.startswith("Total"))
     assert parts == pytest.approx(cells["Total (standpipe)"], abs=len(cells) * 0.6)
     assert f"Δp ({U.label('pump_pressure', system)})" in section and "<svg" in section
-    assert "Pump pressure limit</td><td colspan='3'>none given" in section
+    assert "Pump pressure limit</td><td colspan='2'>none given" in section
     if system == "field":
         assert not re.search(r"\d (bar|L/s|mm)\b", section.split("<svg")[0]), section
 
@@ -72,7 +73,7 @@ def test_the_report_warns_of_the_pump_limit_the_flow_rate_and_the_mwd_band(app):
                      "mwd.pulse_frequency_band": "0.5:3"}), s.alert
     section = _section(exports.report_html(s).decode())
     assert "Warning:" not in section and "No pump, flow-rate or MWD warning." in section
-    assert re.search(r"Pump pressure limit</td><td colspan='3'>5000 psi — \d+ % of it", section)
+    assert re.search(r"Pump pressure limit</td><td colspan='2'>5000 psi — \d+ % of it", section)
 
 
 def test_the_budget_exports_as_csv_png_svg_and_html(app):
