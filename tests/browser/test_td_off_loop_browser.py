@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from browser.test_app_browser import open_app, round_trip, tab
+from browser.test_app_browser import open_app, tab
 
 pytestmark = pytest.mark.browser
 
@@ -71,23 +71,27 @@ def type_box(page, css_class, text):
 
 
 def round_trips_while(a, b, running_text, start_value):
-    """b's round trips (s) from when a's status shows `running_text` until a's work is done."""
+    """b's round trips (s) at 4 Hz from when a's status shows `running_text` until 2 s after a's work is done
+    (its result is applied on the event loop at the end: that must not stall either)."""
     td_status(a).get_by_text(running_text).first.wait_for(timeout=60_000)
-    times, value = [], start_value
-    while "Done in" not in (text := status_text(a)):
+
+    def done():
+        text = status_text(a)
         assert "Run failed" not in text and "Run cancelled" not in text, text
-        times.append(round_trip(b, round(value, 3)))
-        value += 0.001
-    return times
+        return "Done in" in text
+    return pings_until(b, done, start_value, timeout_s=600.0)
 
 
 @pytest.mark.slow
 def test_large_broomstick_and_200_depth_fit_leave_another_session_responsive(browser, server_url, tmp_path):
     """Session A draws 21 friction factors x 42 bit depths, then fits 200 measured depths (pickup and slack-off);
     every round trip of session B meanwhile stays within the bound, and A gets both answers."""
+    import os
+
     a, b = (open_app(browser.new_context().new_page(), server_url) for _ in range(2))
-    round_trip(b)  # warm: the first round trip builds the alert
-    idle_times = [round_trip(b, 3 + k / 100) for k in range(10)]
+    tab(b, "Oscillator & operation")
+    ping(b, 2.5)  # warm: the first round trip builds the alert
+    idle_times = [ping(b, round(3 + k / 100, 3)) for k in range(10)]
     idle, idle_max = float(np.median(idle_times)), max(idle_times)
     tab(a, "Torque & drag")
     type_box(a, "detf-td-frictions", ", ".join(f"{f:.2f}" for f in np.linspace(0.1, 0.5, 21)))
@@ -102,7 +106,8 @@ def test_large_broomstick_and_200_depth_fit_leave_another_session_responsive(bro
     fit = round_trips_while(a, b, "model evaluation", 4.001)
     fit_s = time.perf_counter() - t0
     a.get_by_text("Fit: μ open = 0.300").first.wait_for(timeout=10_000)
-    print(f"\nidle round trip median {idle:.3f} s, max {idle_max:.3f} s; median bound {target(idle):.2f} s (target "
+    load = os.getloadavg()
+    print(f"\nload average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; idle round trip median {idle:.3f} s, max {idle_max:.3f} s; median bound {target(idle):.2f} s (target "
           f"{TARGET_S} s), each {bound(idle, idle_max):.2f} s; broomstick {broom_s:.1f} s: {len(broom)} round trips, max {max(broom):.3f} s, "
           f"median {np.median(broom):.3f} s, over {TARGET_S} s: {sum(t > TARGET_S for t in broom)}; fit {fit_s:.1f} s: "
           f"{len(fit)} round trips, max {max(fit):.3f} s, median {np.median(fit):.3f} s, over {TARGET_S} s: "
