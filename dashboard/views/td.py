@@ -8,6 +8,7 @@ up another user's page; both are bounded by `engine.limits` before any hookload 
 """
 from __future__ import annotations
 
+import re
 
 import pandas as pd
 import panel as pn
@@ -23,6 +24,17 @@ from dashboard.text import plain
 from engine.errors import InputError
 
 TD_PLOTS = {"buckling": "Buckling profile", "broomstick": "Broomstick chart"}
+
+# The engine's sentences quote forces in kN and depths as "MD … m" (a fit's warning, a lock-up reason):
+# re-shown in the display units by the quantities' rounding rules.
+ENGINE_FORCE = re.compile(r"(-?\d+(?:\.\d+)?) kN\b")
+ENGINE_MD = re.compile(r"MD (\d+(?:\.\d+)?) m\b")
+
+
+def in_display_units(text: str, system: str) -> str:
+    """An engine sentence with its kN and "MD … m" figures in `system`'s units (and rounding)."""
+    text = ENGINE_MD.sub(lambda m: f"MD {U.shown(float(m.group(1)), 'length', system)}", text)
+    return ENGINE_FORCE.sub(lambda m: U.shown(float(m.group(1)) * 1e3, "force", system), text)
 
 
 def _tool_md(case):
@@ -254,14 +266,17 @@ class TorqueDragView(pn.viewable.Viewer):
         fit = self.fit
         values = ", ".join(f"{k.replace('friction_', 'μ ')} = {v:.3f} ± {fit.errors[k]:.3f}"
                            for k, v in fit.values.items())
-        return plain(f"Fit: {values}; RMS residual {U.shown(fit.rms, 'force', self.session.units)} over "
-                     f"{len(fit.residual)} points." + "".join(f" Warning: {w}." for w in fit.warnings))
+        system = self.session.units
+        return plain(f"Fit: {values}; RMS residual {U.shown(fit.rms, 'force', system)} over "
+                     f"{len(fit.residual)} points."
+                     + "".join(f" Warning: {in_display_units(w, system)}." for w in fit.warnings))
 
     def _show_fit(self, fit, fitted) -> None:
         self.fit, self.fitted = fit, fitted
         self.fit_text.object = self._fit_words()
         if fit.warnings:
-            self.session.notify("warning", f"Fitted, but: {'; '.join(fit.warnings)}.")
+            self.session.notify("warning", "Fitted, but: " + "; ".join(in_display_units(w, self.session.units)
+                                                                        for w in fit.warnings) + ".")
         self.use_button.disabled = False
         self._redraw()
 
@@ -309,14 +324,11 @@ class TorqueDragView(pn.viewable.Viewer):
         if self.limits is None:
             return ("**Lock-up limits**: press *Lock-up limits* (highest reachable WOB, and where dWOB/dS falls "
                     "below 0.1).")
-        import re
-
         force = lambda v: U.shown(v, "force", system)  # noqa: E731
         delta = lambda v: ("+" if v >= 0 else "") + force(v)  # noqa: E731
 
         def reason(text):
-            return re.sub(r"MD (\d+(?:\.\d+)?) m\b", lambda m: f"MD {U.shown(float(m.group(1)), 'length', system)}",
-                          text)
+            return in_display_units(text, system)
         lim, on, off = self.limits
         text = (f"**Lock-up limits** (sliding in): highest reachable WOB {force(lim.wob_max)} "
                 f"({reason(lim.max_reason)}); "

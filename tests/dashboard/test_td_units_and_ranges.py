@@ -107,3 +107,25 @@ def test_the_profile_md_range_follows_the_bit_after_it_moves(app, tab):
     assert app.session.update({"bit_depth": 2691.0}), app.session.alert
     ends = _x_ends(root)
     assert 2691.0 in ends and 4134.0 not in ends, ends
+
+
+def test_a_fit_warning_quotes_its_forces_in_the_display_unit(app):
+    """Hookloads a third above any curve (a wrong unit, say): the fit warns that its RMS residual is a large
+    share of the measured hookload. The engine words it in kN; in field units the tab and the message say klbf."""
+    view = app.torque_drag
+    view.step = 500.0
+    assert view.draw()
+    chart = view.chart
+    deep = chart[(chart["friction_open"] == 0.3) & (chart["bit_depth"] > 2500)]
+    rows = ["Bit depth (m),Hookload (kN),Mode"]
+    rows += [f"{float(r['bit_depth'])!r},{float(r[m]) / 1e3 * (1.6 if m == 'pickup' else 0.7)!r},{m}"
+             for _, r in deep.iterrows() for m in ("pickup", "slackoff")]
+    assert view.load_measured(("\n".join(rows) + "\n").encode(), "rig.csv")
+    app.session.units = "field"
+    assert view.calibrate()
+    assert any("RMS residual" in w and " kN" in w for w in view.fit.warnings), view.fit.warnings  # the engine's
+    text = view.fit_text.object.replace("\\", "")
+    assert "Warning: the RMS residual" in text and " kN" not in text and "klbf" in text, text
+    assert app.session.alert.startswith("Fitted, but:") and " kN" not in app.session.alert, app.session.alert
+    app.session.units = "si"
+    assert " kN" in view.fit_text.object
