@@ -53,8 +53,9 @@ def heat_map(dmap, system="si", backend="bokeh", framewise=True):
     parts.append(hv.Bounds(box).opts(**line_options(backend, "#ff7f00", "solid", 3)))
     parts.append(hv.Scatter([(r["x"] * fx, r["y"] * fy)], xd, yd, label="robust region (centre)").opts(
         **options(backend, dict(color="#ff7f00", marker="s"), bokeh=dict(size=12), mpl=dict(s=80))))
-    title = (f"DETF design map — best {b['detf_N'] * U.factor('force', system):.1f} {fu}; robust region ≥ "
-             f"{r['region_min_N'] * U.factor('force', system):.1f} {fu}")
+    # Numbers by each quantity's one rounding rule (units.shown), as the summary and the boxes give them.
+    title = (f"DETF design map — best {U.shown(b['detf_N'], 'force', system)}; robust region ≥ "
+             f"{U.shown(r['region_min_N'], 'force', system)}")
     # matplotlib: the legend below the axes, or it collides with the colour bar on the right; and a square
     # axes, because with a numeric aspect HoloViews draws the colour bar inside the axes.
     opts = frame_options(backend, title, framewise, x=xd, y=yd, height=420,
@@ -71,7 +72,7 @@ def _half_step(v):
 def band(unc, system="si", backend="bokeh", framewise=True):
     """P10–P90 band of DETF around the placement curve of the case itself, the P50 line, and the robust
     placement (best P10, ≥ 75 m, plateau rule)."""
-    fu, lu = U.label("force", system), U.label("length", system)
+    fu = U.label("force", system)
     y_dim = hv.Dimension("detf", label="DETF", unit=fu)
     if unc is None:
         return placeholder("Press Run uncertainty", backend, "distance", y_dim, "DETF uncertainty band")
@@ -101,6 +102,7 @@ def band(unc, system="si", backend="bokeh", framewise=True):
         parts.append(vline(rx, backend, ACCENT, "solid", 3, 0.5))
         parts.append(hv.Scatter([(rx, rec["p10_N"] * ff)], x_dim, y_dim, label="robust placement (best P10)").opts(
             **options(backend, dict(color=ACCENT, marker="*"), bokeh=dict(size=22), mpl=dict(s=300))))
-        title += f" — robust placement {rx:.0f} {lu} (P10 {rec['p10_N'] * ff:.1f} {fu})"
+        title += (f" — robust placement {U.shown(rec['distance_m'], 'length', system)} "
+                  f"(P10 {U.shown(rec['p10_N'], 'force', system)})")
     return hv.Overlay(parts).opts(**frame_options(backend, title, framewise, x=x_dim, y=y_dim,
                                                   legend_position="right"))

@@ -70,6 +70,13 @@ def test_the_summary_reads_in_field_units(app):
         assert "klbf" in unc and "friction, open hole" in unc and "hole.friction_open" not in unc
         assert not re.search(r"\d (m|kN)\b", text), text
         assert U.shown(m.results.design_map.best["detf_N"], "force", "field") in text
+        # The plots' titles by the same rule.
+        def title(obj):
+            return hv.Store.lookup_options("bokeh", obj, "plot").kwargs["title"]
+        assert f"best {U.shown(m.results.design_map.best['detf_N'], 'force', 'field')};" in title(
+            heat_map(m.results.design_map, "field"))
+        assert (f"robust placement {U.shown(rec['distance_m'], 'length', 'field')} "
+                f"(P10 {U.shown(rec['p10_N'], 'force', 'field')})") in title(band(m.results.uncertainty, "field"))
     finally:
         app.session.units = "si"
 
