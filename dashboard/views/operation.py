@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import panel as pn
 
+from dashboard.common import ExportBar
 from dashboard.forms import QuantityForm, quantity
 from dashboard.views.pump import PumpForm
 
@@ -38,6 +39,7 @@ class OperationView(QuantityForm):
         # Where the flow rate is set: the standpipe pressure, the flow-rate window (tool range, pump limits)
         # and, in red, a limit passed (engine.well.pressure.flow_rate_advice).
         self.pressure_note = pn.pane.Markdown("", margin=(0, 10), sizing_mode="stretch_width")
+        self.pressure_export = ExportBar("pressure", session)  # the budget term by term (CSV) or its bar chart
         self.pump = PumpForm(session)  # the pump's limits, the bit's nozzles and the MWD that the note checks
         session.param.watch(lambda *e: self._show_pressure(), ["case", "units"])
         self._show_pressure()
@@ -62,7 +64,9 @@ class OperationView(QuantityForm):
             pn.pane.Markdown("#### Hole & friction", margin=(0, 10)),
             pair("bit_diameter", "casing_shoe"), pair("friction_cased", "friction_open"),
             pn.pane.Markdown("#### Mud", margin=(0, 10)),
-            pair("mud_density", "flow_rate"), pair("plastic_viscosity", "yield_point"), self.pressure_note, self.pump,
+            pair("mud_density", "flow_rate"), pair("plastic_viscosity", "yield_point"), self.pressure_note,
+            pn.Row(pn.pane.Markdown("Pressure budget, term by term", margin=(0, 10)), pn.HSpacer(),
+                   self.pressure_export), self.pump,
             pn.pane.Markdown("#### Slide drilling", margin=(0, 10)),
             w("wob"), pair("rop_ref", "wob_ref"), w("wob_threshold"),
             pn.Card(pair("duration", "transient"), pair("element_length", "sample_interval"),

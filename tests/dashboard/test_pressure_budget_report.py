@@ -112,3 +112,17 @@ def test_a_list_of_tools_gets_a_row_per_tool():
         ("Surface lines", 1e5), ("String bore", 3e5), ("Tool 1 (mean drop)", 3e5), ("Tool 2 (mean drop)", 4e5),
         ("Bit nozzles", 5e5), ("Annulus", 3e5)]
     assert rows[1][3] == "2 sections" and rows[2][3] == "lower tool"
+
+
+def test_the_oscillator_and_operation_tab_exports_the_budget(app):
+    """Under the pressure note where the flow rate is set, an Export bar gives the budget (CSV term by term,
+    or its bar chart), in the session's units."""
+    view = app.operation
+    bar = view.pressure_export
+    layout = view.__panel__()
+    assert any(obj is bar.download for obj in layout.select(type(bar.download)))
+    bar.fmt = "csv"
+    app.session.units = "field"
+    text = bar._bytes().getvalue().decode()
+    assert text.splitlines()[0].startswith("part,term,pressure drop (psi)") and "\nTotal," in text
+    assert bar.download.filename.startswith("detf_pressure_") and bar.download.filename.endswith(".csv")
