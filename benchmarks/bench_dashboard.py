@@ -39,6 +39,7 @@ CHROMIUM = os.environ.get("DETF_CHROMIUM", "/usr/bin/chromium")
 ARGS = ["--no-sandbox", "--headless", "--disable-gpu"]
 SURVEY_150 = REPO / "data" / "surveys" / "study_reconstructed.csv"  # 150 stations
 TIMING = re.compile(r"run timing: engine ([\d.]+) s, done in ([\d.]+) s")
+UNITS = re.compile(r"units switch: ([\d.]+) s on the server")
 
 
 def _port() -> int:
@@ -71,6 +72,12 @@ def serve(log_path: Path):
 def engine_times(log_path: Path) -> list[tuple[float, float]]:
     """(engine s, done-in s) of every Run the server logged so far."""
     return [(float(a), float(b)) for a, b in TIMING.findall(log_path.read_text())]
+
+
+def server_units(log_path: Path, since: int) -> str:
+    """The server's own time of the unit switches logged after the first `since` ones (median, max)."""
+    times = [float(t) for t in UNITS.findall(log_path.read_text())][since:]
+    return f"server {statistics.median(times):.3f} s median, {max(times):.3f} s max" if times else "server: not logged"
 
 
 def page_ready(browser, url, selector) -> float:
@@ -172,7 +179,7 @@ def main():
             print(f"edit of the tool's distance (no results yet): median {statistics.median(edits):.3f} s, "
                   f"max {max(edits):.3f} s over {len(edits)} edits (target ≤ 0.5 s) | {load()}")
             box = page.locator(".detf-distance input").first
-            switch = []
+            switch, since = [], len(UNITS.findall(log_path.read_text()))
             for field in (True, False, True, False):
                 before = box.input_value()
                 t0 = time.perf_counter()
@@ -180,7 +187,8 @@ def main():
                 wait_until(page, lambda: box.input_value() != before, "the distance box in the other units")
                 switch.append(time.perf_counter() - t0)
             print(f"SI/field switch on the Oscillator tab (no results yet): median {statistics.median(switch):.3f} s, "
-                  f"max {max(switch):.3f} s over {len(switch)} (target ≤ 0.5 s) | {load()}")
+                  f"max {max(switch):.3f} s over {len(switch)} (target ≤ 0.5 s; {server_units(log_path, since)}) "
+                  f"| {load()}")
 
             # Runs: the first after the server started, then cases not run before (the slide WOB moved).
             first = timed_run(page, log_path)
@@ -204,7 +212,7 @@ def main():
 
             # The unit switch with results on the Results tab.
             summary = page.locator("p", has_text="DETF at").first
-            switch = []
+            switch, since = [], len(UNITS.findall(log_path.read_text()))
             for field in (True, False, True, False):
                 before = summary.inner_text()
                 t0 = time.perf_counter()
@@ -212,7 +220,8 @@ def main():
                 wait_until(page, lambda: summary.inner_text() != before, "the results in the other units")
                 switch.append(time.perf_counter() - t0)
             print(f"SI/field switch on the Results tab with results: median {statistics.median(switch):.3f} s, "
-                  f"max {max(switch):.3f} s over {len(switch)} (target ≤ 0.5 s) | {load()}")
+                  f"max {max(switch):.3f} s over {len(switch)} (target ≤ 0.5 s; {server_units(log_path, since)}) "
+                  f"| {load()}")
             oscillator_tab(page)
             edits = [edit_round_trip(page, "detf-distance", text, shown)
                      for text, shown in (("1000 ft", "304.8"), ("201 m", "201"), ("500 ft", "152.4"),

@@ -9,6 +9,7 @@ lays them out.
 from __future__ import annotations
 
 import io
+import time
 
 import panel as pn
 
@@ -16,7 +17,7 @@ from dashboard import exports, panel_fix, uploads
 from dashboard.common import Note, OffLoop
 from dashboard.forms import install_typing_guard
 from dashboard.runs.jobs import detf_job, sweep_job, sweeps_job
-from dashboard.runs.runner import Runner, warm_up_in_background
+from dashboard.runs.runner import Runner, timing_log, warm_up_in_background
 from dashboard.runs.status import batched, progress_line
 from dashboard.state import QUANTITIES, SWEEPABLE, Session, read_case_upload
 from dashboard.sweep_settings import SweepSettings
@@ -127,13 +128,14 @@ class App(pn.viewable.Viewer):
     def set_units(self, system: str) -> None:
         """The SI/field switch: every view's changes in one message and one walk of the document (`batched`)."""
         if system != self.session.units:
+            t0 = time.perf_counter()
             with batched():
                 self.session.units = system
+            timing_log.info("units switch: %.3f s on the server", time.perf_counter() - t0)  # the benchmark's
 
     def reset(self) -> None:
         """Back to the study case: nothing of the well before stays (`Session.case_changed`)."""
-        with batched():
-            self.session.reset_to_study()
+        self.session.reset_to_study()
 
     def _on_case_changed(self, event) -> None:
         """Another well: a run still going was for the old one, and its results must not land on the new one."""
@@ -153,8 +155,9 @@ class App(pn.viewable.Viewer):
             event.obj.value = {}  # nothing of the upload kept in the widget
 
     def _open_case(self, data, name, read) -> None:
-        with batched():  # a new well redraws every view: one message, one walk of the document
-            self.session.load_case_bytes(data, name, read)
+        # Not batched: a new well batched into one message (Panel's hold) left the result figures' text
+        # glyphs without their font size in the browser ("Could not resolve 'normal undefined helvetica'").
+        self.session.load_case_bytes(data, name, read)
 
     def _case_cancelled(self, name) -> None:
         self.case_upload.drop(name)

@@ -218,4 +218,5 @@ class UploadTask(param.Parameterized):
         button.on_click(lambda e: self.cancel())
         line = progress_line(self, sizing_mode="stretch_width", margin=(0, 10),
                              css_classes=[f"detf-upload-status-{self.what.lower()}"])
+        params.setdefault("margin", (12, 0, 4, 0))  # clear of the dropper's box, which is taller than its height
         return pn.Row(line, button, sizing_mode="stretch_width", **params)

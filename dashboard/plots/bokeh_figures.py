@@ -178,3 +178,52 @@ class CurveFigure(_Figure):
             self.zone.visible = False
         self._frame(lay, _pad(x_lo, x_hi), y_range, texts, lines)
         self.legend.visible = True
+
+
+class PathFigure:
+    """A well path (plan view or vertical section): the surveyed part, the dashed extension to the bit and
+    the bit, legend below the axes; the ranges follow the data in the browser (`flip`: TVD down)."""
+
+    def __init__(self, height, flip=False):
+        from bokeh.models import DataRange1d
+
+        self.fig = figure(height=height, sizing_mode="stretch_width", min_width=320, toolbar_location="above",
+                          x_range=DataRange1d(range_padding=0.06), y_range=DataRange1d(range_padding=0.06,
+                                                                                       flipped=flip),
+                          tools="pan,box_zoom,wheel_zoom,reset,save", active_drag="box_zoom")
+        self.fig.title.text_font_size = "11pt"
+        self.survey, self.extension, self.bit = (ColumnDataSource({"x": [], "y": []}) for _ in range(3))
+        survey = self.fig.line("x", "y", source=self.survey, line_color=ACCENT, line_width=2)
+        ext = self.fig.line("x", "y", source=self.extension, line_color=TOOL, line_width=2, line_dash="dashed")
+        bit = self.fig.scatter("x", "y", source=self.bit, color=TOOL, size=8)
+        self.fig.add_layout(Legend(items=[LegendItem(label="survey", renderers=[survey]),
+                                          LegendItem(label="extension to the bit (no survey)", renderers=[ext]),
+                                          LegendItem(label="bit", renderers=[bit])],
+                                   orientation="horizontal", click_policy="hide"), "below")
+
+    def show(self, lay) -> None:
+        f = self.fig
+        f.title.text, f.xaxis.axis_label, f.yaxis.axis_label = lay["title"], lay["x_label"], lay["y_label"]
+        for source, key in ((self.survey, "survey"), (self.extension, "extension"), (self.bit, "bit")):
+            x, y = lay[key]
+            source.data = {"x": np.asarray(x, float), "y": np.asarray(y, float)}
+
+
+class DlsFigure:
+    """The dogleg severity per survey interval, as bars between the stations' MD."""
+
+    def __init__(self, height):
+        self.fig = figure(height=height, sizing_mode="stretch_width", toolbar_location="above",
+                          tools="pan,box_zoom,wheel_zoom,reset,save", active_drag="box_zoom")
+        self.fig.title.text_font_size = "11pt"
+        self.bars = ColumnDataSource({"left": [], "right": [], "top": []})
+        quads = self.fig.quad(left="left", right="right", bottom=0, top="top", source=self.bars, color=TOOL,
+                              fill_alpha=0.7, line_alpha=0)
+        self.fig.add_tools(HoverTool(renderers=[quads], tooltips=[("MD", "@left{0,0.0} – @right{0,0.0}"),
+                                                                  ("DLS", "@top{0.00}")]))
+
+    def show(self, lay) -> None:
+        f = self.fig
+        f.title.text, f.xaxis.axis_label, f.yaxis.axis_label = lay["title"], lay["x_label"], lay["y_label"]
+        edges = np.asarray(lay["edges"], float)
+        self.bars.data = {"left": edges[:-1], "right": edges[1:], "top": np.asarray(lay["values"], float)}

@@ -133,3 +133,37 @@ def sweep_layout(sweep, system="si") -> dict:
     text, dim, _ = QUANTITIES[sweep.key]
     return {**out, "title": f"DETF versus {text.lower()}", "x_label": _label(text, U.label(dim, system)),
             "families": families(sweep.table, sweep, system, U.factor(dim, system), U.factor("force", system))}
+
+
+def trajectory_layout(traj, system="si", azimuth=None, bit_depth=None) -> dict:
+    """What the Trajectory tab's three plots show (display units), as `plots.well.trajectory_plots` draws them
+    for the exports: the plan view (east, north) and the vertical section (VS, TVD), each with the surveyed
+    path, the straight extension to a bit below the last station (a single point when there is none) and the
+    bit; and the DLS per survey interval (bar edges at the stations' MD). `azimuth` (degrees) None: towards
+    the bit."""
+    from dashboard.plots.well import section_azimuth
+
+    lu, fl = U.label("length", system), U.factor("length", system)
+    pos = traj.positions
+    az = section_azimuth(traj) if azimuth is None else azimuth
+    north, east, tvd = pos[:, 0] * fl, pos[:, 1] * fl, pos[:, 2] * fl
+    vs = traj.vertical_section(az) * fl
+    extended = bit_depth is not None and bit_depth > traj.md[-1] + 1e-6
+    if bit_depth is not None:
+        bit = traj.at([bit_depth])[0]
+        bn, be, bt = bit[0] * fl
+        bvs = float(traj.vertical_section(az, bit)[0] * fl)
+    else:
+        bn, be, bt, bvs = north[-1], east[-1], tvd[-1], vs[-1]
+
+    def path(x, y, bx, by):
+        ext = ([x[-1], bx], [y[-1], by]) if extended else ([x[-1]], [y[-1]])
+        return {"survey": (x, y), "extension": ext, "bit": ([bx], [by])}
+
+    return {"plan": {"title": "Plan view", "x_label": _label("East", lu), "y_label": _label("North", lu),
+                     **path(east, north, be, bn)},
+            "section": {"title": "Vertical section", "x_label": _label(f"Vertical section {az:.1f}°", lu),
+                        "y_label": _label("TVD", lu), **path(vs, tvd, bvs, bt)},
+            "dls": {"title": "Dogleg severity per survey interval", "x_label": _label("MD", lu),
+                    "y_label": _label("DLS", U.label("dls", system)), "edges": traj.md * fl,
+                    "values": traj.dls * U.factor("dls", system)}}

@@ -35,14 +35,17 @@ def progress_line(runner, **params) -> Text:
 
 @contextmanager
 def batched(doc=None):
-    """Context for one user action that changes many views (a unit switch, a new well, an edit): their Bokeh
-    changes go to the browser as one message (Panel's hold), and the document's set of models is walked once
-    at the end, and only if a model was added or replaced.
+    """Context for one user action that changes many views (a unit switch, an edit, a tab catching up): their
+    Bokeh changes go to the browser as one message (Panel's hold), and the document's set of models is walked
+    once at the end, and only if a model was added or replaced.
 
     Without it every view that replaces a model (a HoloViews plot redrawn, a pane's new figure) made Bokeh
     walk the whole document again (`DocumentModelManager.recompute`, 0.1-1 s each with every tab drawn): 20
     walks for one unit switch. Panel's `hold(freeze=True)` defers the walk but always makes one, even for an
-    edit that replaced nothing; here the walk happens only when Bokeh asked for one meanwhile, before the held events go out. Without a server document it only holds."""
+    edit that replaced nothing; here the walk happens only when Bokeh asked for one meanwhile, before the held
+    events go out. Without a server document it only holds. Not for a change of well (upload, open, reset):
+    batched, it left the result figures' text glyphs without a font size in the browser (a page error per
+    figure; cause not found), so those go unbatched."""
     import panel as pn
 
     doc = doc or pn.state.curdoc

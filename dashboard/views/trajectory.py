@@ -6,10 +6,11 @@ import panel as pn
 import param
 
 from dashboard import uploads
-from dashboard.common import HEADER_WRAP, ExportBar, Live, Text
+from dashboard.common import HEADER_WRAP, ExportBar, Text
 from dashboard.forms import QuantityForm, TypedBox, quantity
-from dashboard.plots.well import section_azimuth, trajectory_frame, trajectory_plots
-from dashboard.runs.status import batched
+from dashboard.plots.bokeh_figures import DlsFigure, PathFigure
+from dashboard.plots.layouts import trajectory_layout
+from dashboard.plots.well import section_azimuth, trajectory_frame
 from dashboard.text import plain, quote
 from engine.readers.surveys import read_survey
 from engine.readers.tables import MAX_SURVEY_BYTES
@@ -51,10 +52,13 @@ class TrajectoryView(QuantityForm):
                                             css_classes=["detf-use-last-station"])
         self.bit_button.on_click(lambda e: session.use_last_station_as_bit_depth())
         session.param.watch(self._show_case, ["case", "suggested_bit_depth", "units"])
-        # Live: a bit moved below the last station adds the dashed extension (a new glyph), which a live
-        # bokeh figure cannot take; Live then gives the pane a fresh DynamicMap.
-        payload = self._payload()
-        self._lives = [Live(lambda data, i=i: self._plot(data)[i], payload, 310 if i < 2 else 220) for i in range(3)]
+        # Native Bokeh figures whose data is replaced in place (`plots.bokeh_figures`): a HoloViews redraw of the
+        # three plots took ≈ 0.3-0.8 s of the event loop per new survey or unit switch (the exports still draw
+        # them with HoloViews, `plots.well`, from the same numbers).
+        self.figures = (PathFigure(360), PathFigure(340, flip=True), DlsFigure(220))
+        self.panes = [pn.pane.Bokeh(f.fig, sizing_mode="stretch_width", height=h)
+                      for f, h in zip(self.figures, (380, 360, 240))]
+        self._draw()
         session.param.watch(self._refresh, ["trajectory", "units", "survey_source", "survey_notes"])
         # Another well (opened, reset): the dropper's "Upload complete" of the old well's survey goes with it.
         # Not after this dropper's own survey: replaced while FilePond finishes its upload, it raised errors
@@ -141,18 +145,11 @@ class TrajectoryView(QuantityForm):
         frame = trajectory_frame(self.session.trajectory, self.session.units)
         return {c: NumberFormatter(format="0,0.00") for c in frame.columns}
 
-    def _payload(self):
-        return {"traj": self.session.trajectory, "system": self.session.units, "azimuth": self.vs_azimuth,
-                "bit_depth": self.session.case.bit_depth}
-
-    def _plot(self, data):
-        """The three plots of `data`, built once per payload: each of the three live panes takes its own
-        (they were built three times over, once per pane, on every redraw)."""
-        made = getattr(self, "_plotted", None)
-        if made is None or made[0] is not data:
-            made = self._plotted = (data, trajectory_plots(data["traj"], data["system"], "bokeh",
-                                                           azimuth=data["azimuth"], bit_depth=data["bit_depth"]))
-        return made[1]
+    def _draw(self) -> None:
+        s = self.session
+        lay = trajectory_layout(s.trajectory, s.units, self.vs_azimuth, s.case.bit_depth)
+        for fig, key in zip(self.figures, ("plan", "section", "dls")):
+            fig.show(lay[key])
 
     def on_screen(self, shown: bool) -> None:
         """Told by the app which tab is shown: off screen the plots and the table wait (a unit switch or a new
@@ -168,11 +165,12 @@ class TrajectoryView(QuantityForm):
             self._behind = True
             return
         self._behind = False
-        payload = self._payload()
-        for live in self._lives:
-            live.send(payload)
-        self.table.param.update(value=trajectory_frame(self.session.trajectory, self.session.units, self.vs_azimuth),
-                                formatters=self._formatters())
+        self._draw()
+        frame = trajectory_frame(self.session.trajectory, self.session.units, self.vs_azimuth)
+        if list(frame.columns) != list(self.table.formatters):  # new formatters are new Bokeh models: only
+            self.table.param.update(value=frame, formatters=self._formatters())  # when the columns change
+        else:
+            self.table.value = frame
         self.source.object = self._source_text()
         self._show_azimuth()
 
@@ -221,8 +219,9 @@ class TrajectoryView(QuantityForm):
     def _survey_read(self, data, name, md_unit, table):
         self._own_upload = True
         try:
-            with batched():  # a new well redraws every view: one message, one walk of the document
-                ok = self.session.upload_survey(data, name, md_unit=md_unit, table=table)
+            # Not batched (`runs.status.batched`): a new well in one held message left the result figures'
+            # text glyphs without their font size in the browser.
+            ok = self.session.upload_survey(data, name, md_unit=md_unit, table=table)
         finally:
             self._own_upload = False
         if not ok:
@@ -254,7 +253,7 @@ class TrajectoryView(QuantityForm):
             self.azimuth_box,
             width=400,
         )
-        plan, section, dls = (live.pane for live in self._lives)
+        plan, section, dls = self.panes
         return pn.Column(
             pn.Row(inputs, pn.Column(pn.Row(pn.pane.Markdown("#### Stations (minimum curvature)", margin=(0, 10),
                                                              sizing_mode="stretch_width"),
