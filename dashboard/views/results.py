@@ -194,8 +194,8 @@ class ProfileView(pn.viewable.Viewer):
         self.cancel_button = pn.widgets.Button(label="Cancel", color="warning", css_classes=["detf-profile-cancel"],
                                                disabled=self.runner.param.running.rx.not_(), width=100)
         self.cancel_button.on_click(lambda e: self.cancel())
-        self.again_button = pn.widgets.Button(label="Compute again", color="primary", disabled=True, width=140,
-                                              css_classes=["detf-profile-again"])
+        self.again_button = pn.widgets.Button(label="Compute again", color="primary", visible=False, width=140,
+                                              css_classes=["detf-profile-again"])  # shown after a Cancel
         self.again_button.on_click(lambda e: self.compute_again())
         self.runner.param.watch(self._next, "running")
         session.param.watch(self._refresh, ["profile", "units"])
@@ -207,7 +207,7 @@ class ProfileView(pn.viewable.Viewer):
         profile computes (≤ 0.3 s; its result is dropped by `apply` as not the current case's), the newest
         waits and starts when it ends."""
         self._cancelled = None
-        self.again_button.disabled = True
+        self.again_button.visible = False
         if self.runner.running:
             self._pending = (compute, apply)
             return
@@ -231,7 +231,7 @@ class ProfileView(pn.viewable.Viewer):
             return
         if self.runner.status.startswith("Run cancelled") and self._pending is None:
             self._cancelled = self._last
-            self.again_button.disabled = False
+            self.again_button.visible = True
         pending, self._pending = self._pending, None
         if pending is not None:
             self._submit(*pending)
@@ -244,7 +244,7 @@ class ProfileView(pn.viewable.Viewer):
     def compute_again(self, blocking: bool = False) -> bool:
         """Start the profile the user cancelled (False if there is none)."""
         again, self._cancelled = self._cancelled, None
-        self.again_button.disabled = True
+        self.again_button.visible = False
         if again is None:
             return False
         self._submit(*again, blocking=blocking)
@@ -256,10 +256,11 @@ class ProfileView(pn.viewable.Viewer):
 
     def status_widgets(self, css_class: str):
         """Progress bar, status and Cancel of the profile's runner (here, and on the Torque & drag tab)."""
-        return [pn.Row(self.cancel_button, self.again_button),
-                pn.indicators.Progress(value=self.runner.param.progress, max=100, sizing_mode="stretch_width",
-                                       height=10),
-                Text(self.runner.param.status.rx.pipe(profile_status).rx.pipe(plain), margin=(0, 10), css_classes=[css_class])]
+        return [self.cancel_button, self.again_button,
+                pn.indicators.Progress(value=self.runner.param.progress, max=100, width=160, height=10,
+                                       margin=(16, 10)),
+                Text(self.runner.param.status.rx.pipe(profile_status).rx.pipe(plain), margin=(0, 10), css_classes=[css_class],
+                     sizing_mode="stretch_width")]
 
     # ---------------------------------------------------------------- display
     def _payload(self):

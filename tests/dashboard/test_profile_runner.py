@@ -50,9 +50,9 @@ def test_cancel_keeps_the_previous_profile_and_compute_again_brings_the_new_one(
     view.background(pressed_cancel_meanwhile, apply, blocking=True)
     assert session.profile is before and app.torque_drag.profile_live.pipe.data["td"] is before
     assert view.runner.status == "Run cancelled: previous results kept." and not view.runner.running
-    assert not view.again_button.disabled
+    assert view.again_button.visible
     assert view.compute_again(blocking=True)
-    assert session.profile.md[-1] == pytest.approx(2692.0) and view.again_button.disabled
+    assert session.profile.md[-1] == pytest.approx(2692.0) and not view.again_button.visible
 
 
 def test_the_newest_edit_wins_while_an_earlier_profile_computes(app):
