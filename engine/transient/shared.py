@@ -57,7 +57,8 @@ def advance_shared(u, v, k, dt_over_m, stick, stick_static, damp, load, special,
     u, v: (N+1, B) displacement (m) and velocity (m/s), C-contiguous. Shared per node (N+1; k per element, N):
     k (N/m), dt_over_m (s/kg), stick, stick_static (m/s: friction impulse / mass with μ_k, μ_s), damp, load
     (N). special (N+1, int): −1 where the shared values hold for every run, else the row r of the per-run
-    tables sp_* (R, B) that hold that node's values for each run (sp_k: its element below; unused at the bit).
+    tables sp_* (R, B) that hold that node's values for each run (sp_k: its element below; unused at the bit;
+    sp_load carries each step's tool forces during the step and is restored exactly, as `advance`'s load).
     The surface node and the bit node must be special. Tools: see the module docstring. Per-run scalars
     (B): mass_bit (kg), bit_fric, bit_fric_static (N), bit_damp_c (N·s/m), wob_th (N), inv_c_rop (N·s/m),
     fixed_bit. state (B, 4), outputs (B, S) as in `dynamics.advance_batch`.
@@ -71,7 +72,9 @@ def advance_shared(u, v, k, dt_over_m, stick, stick_static, damp, load, special,
     for b in range(nb):
         on_bottom[b] = state[b, STATE_ON_BOTTOM]
         hole_bottom[b] = state[b, STATE_HOLE_BOTTOM]
-    force_sp = np.empty_like(sp_load)  # the special rows' loads with this step's tool forces
+    force_sp = sp_load  # the special rows' loads; this step's tool forces ride on them (restored after it)
+    saved_osc = np.zeros((nb, n_tools))
+    saved_pair = np.zeros((nb, n_tools))
     t_prev = np.zeros(nb)  # tension of the element above the current row, per run
     acc_wob = np.zeros(nb)
     acc_vbit = np.zeros(nb)
@@ -79,16 +82,17 @@ def advance_shared(u, v, k, dt_over_m, stick, stick_static, damp, load, special,
     r_bit = special[n]
     for js in range(n_samples):
         for _ in range(steps_per_sample):
-            force_sp[:, :] = sp_load
             for b in range(nb):
                 for j in range(n_tools):
                     nd = tool_node[b, j]
                     if nd >= 0:
                         f = tool_amp[b, j] * math.sin(tool_omega[b, j] * t + tool_phase[b, j])
-                        force_sp[special[nd], b] += f
+                        saved_osc[b, j] = force_sp[special[nd], b]
+                        force_sp[special[nd], b] = saved_osc[b, j] + f
                         pn = tool_pair_node[b, j]
                         if pn >= 0:
-                            force_sp[special[pn], b] -= f
+                            saved_pair[b, j] = force_sp[special[pn], b]
+                            force_sp[special[pn], b] = saved_pair[b, j] - f
             for b in range(nb):
                 t_prev[b] = 0.0  # no element above the surface node
             for i in range(n):
@@ -156,6 +160,14 @@ def advance_shared(u, v, k, dt_over_m, stick, stick_static, damp, load, special,
                 acc_wob[b] += wob
                 acc_vbit[b] += vb
                 acc_vtop[b] += v[0, b]
+            for b in range(nb):
+                for j in range(n_tools - 1, -1, -1):  # the reverse order: tools sharing a node restore it
+                    nd = tool_node[b, j]
+                    if nd >= 0:
+                        pn = tool_pair_node[b, j]
+                        if pn >= 0:
+                            force_sp[special[pn], b] = saved_pair[b, j]
+                        force_sp[special[nd], b] = saved_osc[b, j]
             t += dt
         for b in range(nb):
             out_wob[b, out_start + js] = acc_wob[b] / steps_per_sample
