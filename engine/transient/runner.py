@@ -18,7 +18,15 @@ per sample (dt = sample_interval / steps), so runs of one case almost always sha
 into a separate group. Groups advance chunk by chunk, so every run has the same number of samples at every
 check. Runs that are done drop out (the arrays are compacted) and the rest carry on. Runs with the
 contact-update option, runs recording friction diagnostics and runs keeping node-field snapshots take the
-single-run kernel (`dynamics.advance`, which has all three), one by one.
+single-run kernel (`dynamics.advance`, which has all three), one by one. Twelve or more runs on one mesh whose
+cases differ only in the tool (a sweep's tool runs given the union of their tool nodes, `RunRequest.
+mesh_points`) take the shared-mesh kernel instead (`engine.transient.shared`: their coefficients once).
+
+**Warm starts.** Of three or more settling tool runs of one case but for the tool's place (`_warm_key`), the
+first is the pilot: it settles from the static state, and the others start at the check point where it did,
+in lockstep with one another, from its settled tension and velocity fields mapped onto their own meshes
+(`steppers.warm_fields`), with a note; their settle blocks may start after WARM_FLOOR_SECONDS. Each run's own
+sample count starts when it starts (`Job.start`).
 
 **Run length.** With `numerics.duration` given a run has that fixed length and averages after
 `numerics.transient` (10 s by default); a request can also state a fixed length of its own
