@@ -469,7 +469,7 @@ def test_unit_round_trip_rounds_the_display_and_leaves_the_case_unchanged(app):
     app.session.units = "field"
     assert app.oscillator.widget("distance").value == "659.4"
     assert app.oscillator.widget("force").value == "4.5"
-    assert app.placement_settings.start == 246.06 and app.placement_settings.stop == 984.25
+    assert app.placement_settings.start == 246.1 and app.placement_settings.stop == 984.3  # the ft rule: 0.1
     app.session.units = "si"
     assert app.session.case.key == key
     assert (app.placement_settings.spec(), app.sweep_settings.spec()) == specs
