@@ -44,13 +44,14 @@ def test_an_edit_profile_is_drawn_from_the_runner_on_both_tabs_and_the_md_axes_f
     open_app(page, server_url)
     tab(page, "Static profile")
     assert wait_for(page, lambda: 4134.0 in _ends(page), timeout=60.0), _ends(page)
-    assert READY in _status(page, "detf-profile-status")
+    assert wait_for(page, lambda: READY in _status(page, "detf-profile-status")), _status(page, "detf-profile-status")
     tab(page, "Trajectory")
     set_number(page, "detf-bit-depth", 2691)
     tab(page, "Static profile")
     assert wait_for(page, lambda: 2691.0 in _ends(page) and 4134.0 not in _ends(page), timeout=30.0), _ends(page)
-    assert READY in _status(page, "detf-profile-status")
+    assert wait_for(page, lambda: READY in _status(page, "detf-profile-status")), _status(page, "detf-profile-status")
     tab(page, "Torque & drag")
     assert wait_for(page, lambda: _ends(page).count(2691.0) >= 2, timeout=30.0), _ends(page)  # + the buckling
-    assert READY in _status(page, "detf-td-profile-status")
+    assert wait_for(page, lambda: READY in _status(page, "detf-td-profile-status")), \
+        _status(page, "detf-td-profile-status")
     assert page.detf_errors == []
