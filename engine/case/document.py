@@ -6,7 +6,7 @@ from __future__ import annotations
 import copy
 import json
 
-from engine.case.schema import COMPONENT_KEYS, SCHEMA, SCHEMA_HYDRAULICS
+from engine.case.schema import COMPONENT_KEYS, SCHEMA, SCHEMA_HYDRAULICS, SCHEMA_TOOL_ITEM
 from engine.errors import InputError
 
 MAX_CASE_BYTES = 10 * 2**20  # a case file (with its survey inline: 50 000 stations take about 3 MB)
@@ -51,7 +51,8 @@ def set_in_document(doc: dict, dotted_key: str, value) -> dict:
         elif isinstance(node, dict) and part in node and isinstance(node[part], (dict, list)):
             node = node[part]
         elif isinstance(node, dict) and part not in node and (
-                (j == 0 and part in SCHEMA) or (j == 1 and parts[0] == "oscillator" and part == "hydraulics")):
+                (j == 0 and part in SCHEMA) or (j == 1 and parts[0] == "oscillator" and part == "hydraulics")
+                or (j == 2 and parts[0] == "oscillators" and part == "hydraulics")):
             node[part] = {}  # an optional section the case does not have yet
             node = node[part]
         else:
@@ -60,7 +61,10 @@ def set_in_document(doc: dict, dotted_key: str, value) -> dict:
     if isinstance(node, list) or not isinstance(node, dict):
         raise InputError(f"{shown}: not a settable key", key=shown)
     allowed = COMPONENT_KEYS if parts[0] == "string" else SCHEMA.get(parts[0], {"bit_depth": None, "name": None})
-    if parts[:2] == ["oscillator", "hydraulics"] and len(parts) == 3:
+    if parts[0] == "oscillators":  # an item of the list of tools: oscillators.<i>.<key>
+        allowed = SCHEMA_TOOL_ITEM if len(parts) == 3 else {}
+    if (parts[:2] == ["oscillator", "hydraulics"] and len(parts) == 3) or \
+            (parts[0] == "oscillators" and parts[2:3] == ["hydraulics"] and len(parts) == 4):
         allowed = SCHEMA_HYDRAULICS
     if last not in allowed and not (len(parts) == 1 and last in ("bit_depth", "name")):
         raise InputError(f"{shown}: unknown key", key=shown)

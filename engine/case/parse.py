@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import hashlib
+import math
 import json
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -17,8 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from engine.case.document import MAX_CASE_BYTES, canonical_json, case_json, set_in_document
-from engine.case.schema import (BIT_DEPTH_BOUNDS, COMPONENT_KEYS, FIXED_TRANSIENT, OPTIONAL_SECTIONS, REQUIRED, SCHEMA,
-                                SCHEMA_HYDRAULICS, TOP_KEYS, check_value, optional_section)
+from engine.case.schema import (BIT_DEPTH_BOUNDS, COMPONENT_KEYS, FIXED_TRANSIENT, MAX_TOOLS, OPTIONAL_SECTIONS,
+                                REQUIRED, SCHEMA, SCHEMA_HYDRAULICS, SCHEMA_TOOL_ITEM, TOP_KEYS, check_value,
+                                optional_section)
 from engine.case.study_block import parse_study
 from engine.case.survey import parse_survey, survey_provenance
 from engine.errors import InputError
@@ -97,13 +99,35 @@ class Case:
     hole: Hole
     mud: Mud
     string: tuple[Component, ...]
-    oscillator: Oscillator | None  # None: no `oscillator` block (valid for T&D and baseline-only runs)
+    oscillator: Oscillator | None  # the lowest tool; None: no tool (valid for T&D and baseline-only runs)
     drilling: Drilling
     numerics: Numerics
     document: dict
     notes: tuple[str, ...] = ()
     study: dict | None = None  # the optional `study` block (sweep set-up), SI; does not change any run
-    tool: ToolSettings | None = None  # what the tool runs with and where each figure came from
+    tool: ToolSettings | None = None  # what the (lowest) tool runs with and where each figure came from
+    # Every tool in the string, in the case file's order (`oscillator`: one; `oscillators`: the list), and
+    # their settings; `oscillator` / `tool` above are the lowest of them.
+    oscillators: tuple[Oscillator, ...] = ()
+    tools: tuple[ToolSettings, ...] = ()
+
+    def tool_label(self, i: int) -> str:
+        """How messages name tool `i` of `oscillators`: 'oscillator' (the one-tool form) or 'oscillators[i]'."""
+        return "oscillators[%d]" % i if "oscillators" in self.document else "oscillator"
+
+    def without_tool(self, i: int) -> dict:
+        """The case's document with tool `i` of `oscillators` taken out (the pipe it replaced back in place):
+        'the set without it'. Without its only tool the document has no tool section."""
+        doc = copy.deepcopy(self.document)
+        if "oscillators" not in doc:
+            doc.pop("oscillator", None)
+            return doc
+        rest = [item for j, item in enumerate(doc["oscillators"]) if j != i]
+        if rest:
+            doc["oscillators"] = rest
+        else:
+            del doc["oscillators"]
+        return doc
 
     def require_oscillator(self, what: str) -> Oscillator:
         """The oscillator, or an InputError saying `what` needs one (a case may leave the block out)."""
@@ -142,8 +166,11 @@ class Case:
         return replace(new, survey=survey, notes=tuple(self.survey.notes) + new.notes)
 
     def without(self, section: str) -> dict:
+        """The document without `section`; 'oscillator' (the tool) also drops the `oscillators` list."""
         doc = copy.deepcopy(self.document)
         doc.pop(section, None)
+        if section == "oscillator":
+            doc.pop("oscillators", None)
         return doc
 
 
@@ -221,10 +248,8 @@ def parse_case(doc: dict, base_dir: str | Path | None = None) -> Case:
     bit_depth = check_value(doc["bit_depth"], "length", "bit_depth", BIT_DEPTH_BOUNDS)
     hole = _section(doc["hole"], "hole", SCHEMA["hole"])
     mud = _section(doc["mud"], "mud", SCHEMA["mud"])
-    osc = _section(doc["oscillator"], "oscillator", SCHEMA["oscillator"]) if "oscillator" in doc else None
-    tool = osc_document = None
-    if osc is not None:
-        osc, tool, osc_document = _resolve_oscillator(osc, mud, notes)
+    items = _tool_sections(doc)  # (label, values) per tool: `oscillator` or the items of `oscillators`
+    resolved = [_resolve_oscillator(vals, mud, notes, label) for label, vals in items]
     drilling = _section(doc["drilling"], "drilling", SCHEMA["drilling"])
     numerics = _section(doc.get("numerics", {}), "numerics", SCHEMA["numerics"])
     if not isinstance(doc["string"], list) or not doc["string"]:
@@ -245,35 +270,40 @@ def parse_case(doc: dict, base_dir: str | Path | None = None) -> Case:
         if comp.tool_joint_od is not None and comp.tool_joint_od > hole["bit_diameter"]:
             raise InputError(f"string[{i}].tool_joint_od: {comp.tool_joint_od * 1000:g} mm does not fit the "
                              f"{hole_mm:g} mm hole", key=f"string[{i}].tool_joint_od", row=i)
-    if osc is not None and osc["od"] > hole["bit_diameter"]:
-        raise InputError(f"oscillator.od: {osc['od'] * 1000:g} mm does not fit the {hole_mm:g} mm hole",
-                         key="oscillator.od")
+    for (label, _), (osc, _, _) in zip(items, resolved):
+        if osc["od"] > hole["bit_diameter"]:
+            raise InputError(f"{label}.od: {osc['od'] * 1000:g} mm does not fit the {hole_mm:g} mm hole",
+                             key=f"{label}.od", row=_row(label))
     if hole["casing_shoe"] > bit_depth:
         raise InputError("hole.casing_shoe: is below the bit depth", key="hole.casing_shoe")
     if hole["casing_id"] is not None and hole["casing_id"] < hole["bit_diameter"]:
         raise InputError(f"hole.casing_id: {hole['casing_id'] * 1000:g} mm is smaller than the {hole_mm:g} mm bit, "
                          "which was run through the casing", key="hole.casing_id")
-    if osc is not None and osc["id"] >= osc["od"]:
-        raise InputError("oscillator.id: must be less than oscillator.od", key="oscillator.id")
+    for (label, _), (osc, _, _) in zip(items, resolved):
+        if osc["id"] >= osc["od"]:
+            raise InputError(f"{label}.id: must be less than {label}.od", key=f"{label}.id", row=_row(label))
     _check_buoyancy(mud["density"], [p[0] for p in parsed])
     if numerics["damping"] is None:
         notes.append("numerics.damping not given: derived from the mud's plastic viscosity (annular Couette drag)")
     # The string must fill the hole and the tool must fit in it: checked here so a bad edit is refused at once.
     string = tuple(p[0] for p in parsed)
-    oscillator = None if osc is None else Oscillator(**osc)
+    oscillators = tuple(Oscillator(**osc) for osc, _, _ in resolved)
     laid = lay_out(string, bit_depth)
-    if oscillator is not None:
-        insert_oscillator(laid, oscillator)
+    labels = [label for label, _ in items]
+    _check_tools_fit(laid, oscillators, labels)
+    lowest = min(range(len(oscillators)), key=lambda i: oscillators[i].distance_from_bit, default=None)
     study = parse_study(doc["study"]) if doc.get("study") is not None else None
     document = {
         "name": name,
         "survey": {"stations": np.column_stack([survey.md, survey.inc, survey.azi]).tolist(),
                    **survey_provenance(doc["survey"])},  # where the stations came from, for the report
         "bit_depth": bit_depth, "hole": hole, "mud": mud, "string": [p[1] for p in parsed],
-        "oscillator": osc_document, "drilling": drilling, "numerics": numerics,
+        "drilling": drilling, "numerics": numerics,
     }
-    if osc is None:
-        del document["oscillator"]
+    if "oscillator" in doc:
+        document["oscillator"] = resolved[0][2]
+    elif resolved:
+        document["oscillators"] = [r[2] for r in resolved]
     if study is not None:
         document["study"] = study
     for section in OPTIONAL_SECTIONS:  # the pressure budget's and the MWD's keys: checked, kept as the case gave them
@@ -283,9 +313,11 @@ def parse_case(doc: dict, base_dir: str | Path | None = None) -> Case:
     if "description" in doc:
         document["description"] = str(doc["description"])
     return Case(name=name, survey=survey, bit_depth=bit_depth, hole=Hole(**hole), mud=Mud(**mud),
-                string=string, oscillator=oscillator, drilling=Drilling(**drilling),
-                numerics=Numerics(**numerics), document=document, notes=tuple(list(survey.notes) + notes),
-                study=study, tool=tool)
+                string=string, oscillator=None if lowest is None else oscillators[lowest],
+                drilling=Drilling(**drilling), numerics=Numerics(**numerics), document=document,
+                notes=tuple(list(survey.notes) + notes), study=study,
+                tool=None if lowest is None else resolved[lowest][1], oscillators=oscillators,
+                tools=tuple(r[1] for r in resolved))
 
 
 def _check_buoyancy(mud_density: float, components) -> None:
@@ -320,27 +352,86 @@ def _check_run_length(numerics: dict) -> None:
                          key=name)
 
 
-def _resolve_oscillator(osc: dict, mud: dict, notes: list) -> tuple[dict, ToolSettings, dict]:
+def _tool_sections(doc: dict) -> list[tuple[str, dict]]:
+    """The tools of a case document as (label, checked section values): the one-tool `oscillator` section
+    ('oscillator') or the items of the `oscillators` list ('oscillators[i]', each also with its `phase`, in
+    degrees). Giving both is refused, and so is an empty or over-long list."""
+    if "oscillator" in doc and "oscillators" in doc:
+        raise InputError("oscillators: give oscillator (one tool) or oscillators (a list of tools), not both",
+                         key="oscillators")
+    if "oscillator" in doc:
+        return [("oscillator", _section(doc["oscillator"], "oscillator", SCHEMA["oscillator"]))]
+    if "oscillators" not in doc:
+        return []
+    raw = doc["oscillators"]
+    if not isinstance(raw, list) or not 1 <= len(raw) <= MAX_TOOLS:
+        raise InputError(f"oscillators: expected a list of 1 to {MAX_TOOLS} tools, each with the keys of "
+                         "`oscillator` (and an optional phase)", key="oscillators")
+    return [(f"oscillators[{i}]", _section(item, f"oscillators[{i}]", SCHEMA_TOOL_ITEM, row=i))
+            for i, item in enumerate(raw)]
+
+
+def _row(label: str) -> int | None:
+    """The list index of a tool label ('oscillators[2]' -> 2; 'oscillator' -> None)."""
+    return int(label[len("oscillators["):-1]) if label.startswith("oscillators[") else None
+
+
+def _relabelled(exc: InputError, label: str) -> InputError:
+    """`exc`, raised by code that names the one-tool section ('oscillator.x: ...'), renamed for tool `label`."""
+    if label == "oscillator" or not str(exc).startswith("oscillator."):
+        return exc
+    message = label + str(exc)[len("oscillator"):]
+    return InputError(message, key=message.split(":", 1)[0], row=_row(label))
+
+
+def _check_tools_fit(laid, oscillators, labels) -> None:
+    """Every tool fits in the string (below the surface) and no two overlap (they may touch): InputError
+    naming the tool's `distance_from_bit`."""
+    for osc, label in zip(oscillators, labels):
+        try:
+            insert_oscillator(laid, osc)
+        except InputError as exc:
+            raise _relabelled(exc, label) from None
+    order = sorted(range(len(oscillators)), key=lambda i: oscillators[i].distance_from_bit)
+    for lo, hi in zip(order[:-1], order[1:]):
+        a, b = oscillators[lo], oscillators[hi]
+        top = a.distance_from_bit + a.length
+        if b.distance_from_bit < top - 1e-9:
+            key = f"{labels[hi]}.distance_from_bit"
+            raise InputError(f"{key}: {b.distance_from_bit:g} m puts the tool inside {labels[lo]} "
+                             f"({a.distance_from_bit:g}–{top:g} m from the bit); tools must not overlap (the "
+                             f"upper one at {top:g} m or more)", key=key, row=_row(labels[hi]))
+
+
+def _resolve_oscillator(osc: dict, mud: dict, notes: list, label: str = "oscillator"
+                        ) -> tuple[dict, ToolSettings, dict]:
     """The oscillator's values for the run (case file > catalogue tool > defaults; frequency and force from
     the flow when not given), the ToolSettings saying where each came from, and the normalised document
     section: only what the case file gave (so a derived frequency follows a later change of mud.flow_rate,
-    and an assumed default is reported again after a save)."""
+    and an assumed default is reported again after a save). `label` names the tool in messages
+    ('oscillator', or 'oscillators[i]' for an item of the list, whose `phase` in degrees becomes rad)."""
     hyd = None
     if osc.get("hydraulics") is not None:
-        hyd = _section(osc["hydraulics"], "oscillator.hydraulics", SCHEMA_HYDRAULICS)
+        hyd = _section(osc["hydraulics"], f"{label}.hydraulics", SCHEMA_HYDRAULICS, row=_row(label))
     catalogue = None
     if osc.get("catalogue") is not None:
         tools = load_catalogue()
         if osc["catalogue"] not in tools:
-            raise InputError(f"oscillator.catalogue: {osc['catalogue']!r} is not in data/tools.json (one of "
-                             f"{', '.join(tools)})", key="oscillator.catalogue")
+            raise InputError(f"{label}.catalogue: {osc['catalogue']!r} is not in data/tools.json (one of "
+                             f"{', '.join(tools)})", key=f"{label}.catalogue", row=_row(label))
         catalogue = (osc["catalogue"], record_si(osc["catalogue"], tools[osc["catalogue"]]))
     defaults = dict(GEOMETRY_DEFAULTS, force_model="pulser", youngs_modulus=STEEL_E,
                     distance_from_bit=osc["distance_from_bit"])
-    given = {k: v for k, v in osc.items() if k not in ("hydraulics", "catalogue")}
-    values, tool = resolve_tool(given, hyd, catalogue, defaults, mud["flow_rate"], mud["density"])
-    notes.extend(tool.assumptions)
-    notes.extend(tool.warnings)
+    given = {k: v for k, v in osc.items() if k not in ("hydraulics", "catalogue", "phase")}
+    try:
+        values, tool = resolve_tool(given, hyd, catalogue, defaults, mud["flow_rate"], mud["density"])
+    except InputError as exc:
+        raise _relabelled(exc, label) from None
+    if "phase" in osc:
+        values["phase"] = math.radians(osc["phase"])  # degrees in the case file, rad inside
+    own = (lambda text: text) if label == "oscillator" else (lambda text: text.replace("oscillator.", label + "."))
+    notes.extend(own(t) for t in tool.assumptions)
+    notes.extend(w for w in tool.warnings if w not in notes)  # (tools of one kind share the flow's warning)
     document = {k: v for k, v in osc.items() if v is not None and k != "hydraulics"}
     if hyd is not None:
         document["hydraulics"] = {k: v for k, v in hyd.items() if v is not None}

@@ -110,6 +110,11 @@ SCHEMA = {
         "placement_limit": ("length", 75.0, (0.0, None)),  # the tool at least this far from the bit (typical)
     },
 }
+# One item of `oscillators` (several tools in one string): the one-tool `oscillator` section's keys and the
+# tool's phase, in degrees (the pulser force is F sin(2π f t + phase); default 0: tools driven by one flow
+# start together). Angles stay in degrees in the case file, as the survey's (engine.units).
+SCHEMA_TOOL_ITEM = dict(SCHEMA["oscillator"], phase=("angle", 0.0, (-3600.0, 3600.0)))
+MAX_TOOLS = 6  # tools in one string: each adds a run to a DETF (what it adds over the set without it)
 # Sections a case may leave out that are kept in the normalised document as given (engine.case.parse).
 OPTIONAL_SECTIONS = ("rig", "bit", "motor", "mwd")
 # oscillator.hydraulics: the tool's data-sheet reference point (engine/well/hydraulics.py gives the relations).
@@ -140,7 +145,7 @@ COMPONENT_KEYS = {
     # The tool joint's OD, when given, sets the radial clearance for buckling (the body's OD otherwise).
     "tool_joint_od": ("length", None, (0.01, 1.0)),
 }
-TOP_KEYS = {"name", "description", "survey", "bit_depth", "hole", "mud", "string", "oscillator", "drilling",
+TOP_KEYS = {"name", "description", "survey", "bit_depth", "hole", "mud", "string", "oscillator", "oscillators", "drilling",
             "numerics", "study", *OPTIONAL_SECTIONS}
 BIT_DEPTH_BOUNDS = (1.0, 20000.0)  # m
 
@@ -245,8 +250,10 @@ def dimension_of(dotted_key: str) -> str:
         return "length"
     if parts[0] == "string":
         return COMPONENT_KEYS[parts[-1]][0]
-    if parts[:2] == ["oscillator", "hydraulics"]:
+    if parts[:2] == ["oscillator", "hydraulics"] or (parts[0] == "oscillators" and parts[2:3] == ["hydraulics"]):
         return SCHEMA_HYDRAULICS[parts[-1]][0]
+    if parts[0] == "oscillators":
+        return SCHEMA_TOOL_ITEM[parts[-1]][0]
     return SCHEMA[parts[0]][parts[-1]][0]
 
 
@@ -260,6 +267,11 @@ def numeric_keys(case) -> list[str]:
                                                                   "frequency_band")]
     if "hydraulics" in case.document.get("oscillator", {}):
         keys += [f"oscillator.hydraulics.{k}" for k, (dim, _, _) in SCHEMA_HYDRAULICS.items() if dim != "bool"]
+    for i, item in enumerate(case.document.get("oscillators", [])):
+        keys += [f"oscillators.{i}.{k}" for k, (dim, _, _) in SCHEMA_TOOL_ITEM.items()
+                 if not dim.startswith("choice") and dim not in ("bool", "text", "section")]
+        if "hydraulics" in item:
+            keys += [f"oscillators.{i}.hydraulics.{k}" for k, (dim, _, _) in SCHEMA_HYDRAULICS.items() if dim != "bool"]
     for i, comp in enumerate(case.document["string"]):
         keys += [f"string.{i}.{k}" for k in ("od", "id", "length", "linear_mass", "youngs_modulus", "joints")
                  if k in comp or k in ("od", "id", "linear_mass")]

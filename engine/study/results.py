@@ -57,6 +57,31 @@ class Detf:
 
 
 @dataclass(frozen=True, eq=False)
+class ToolShares:
+    """What each tool of a set adds (several tools in one string): the set's tool run and, per tool, the run of
+    the set without that tool (the pipe it replaced back in place); with one tool that run is the baseline.
+
+    adds(i) = mean WOB of the set − mean WOB of the set without tool i (N). The tools' shares need not sum to
+    the set's DETF: tools interact through the string (a wave from one reaches the other)."""
+
+    full: Run
+    without: tuple[Run, ...]
+    labels: tuple[str, ...]  # how the case names each tool ('oscillators[1]')
+
+    def adds(self, i: int) -> float:
+        return self.full.mean_wob - self.without[i].mean_wob
+
+    def adds_error(self, i: int) -> float:
+        """Sampling error (N) of adds(i): the two runs' standard errors combined."""
+        return math.hypot(self.full.mean_wob_err, self.without[i].mean_wob_err)
+
+    @property
+    def simulated_time(self) -> float:
+        """Simulated seconds of the runs made for the shares (s): the runs without each tool."""
+        return sum(r.duration for r in self.without)
+
+
+@dataclass(frozen=True, eq=False)
 class Sweep:
     """A one-parameter sweep (and optional series). `table` has one row per (series value, value)."""
 

@@ -4,6 +4,7 @@ checks made before the first run starts (`check_runs`), and the expected run len
 
     simulate(case, with_tool=True) -> Run
     detf(case) -> Detf                     (tool run minus its baseline)
+    tool_shares(case, tool, baseline) -> ToolShares   (several tools: what each adds over the set without it)
 
 DETF = mean WOB with the oscillator running − mean WOB without it, both after the start-up transient. The
 baseline is the same well and string without the tool (no pulser, no shock tool: the pipe it would replace).
@@ -15,11 +16,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from engine.case import FIXED_TRANSIENT, Case, canonical_json
-from engine.study.results import Detf
+from engine.case import FIXED_TRANSIENT, Case, canonical_json, parse_case
+from engine.study.results import Detf, ToolShares
 from engine.transient import runner
 from engine.transient.run import Cancelled, Run
-from engine.transient.setup import build_model, element_length
+from engine.transient.setup import build_model, element_length, tool_points
 
 TYPICAL_DURATION = 20.0  # s, an accuracy-controlled baseline's expected length (progress estimates only)
 # s after min_duration, a settling tool run's expected length beyond it: its three 1 s blocks and a check or
@@ -169,3 +170,38 @@ def detf(case: Case, baseline: Run | None = None, progress=None, cancel=None, di
     if baseline is None:
         baseline = replace(out[1], notes=tuple(dict.fromkeys(notes + out[1].notes)))
     return Detf(tool=tool, baseline=baseline)
+
+
+def without_tool_case(case: Case, i: int) -> Case:
+    """The case with tool `i` of `case.oscillators` taken out, on the full set's mesh: its element length is
+    pinned to the set's (which the highest frequency and the shortest tool element chose), so the two runs
+    differ by the tool, not by the mesh. Without its only tool: the case without a tool section."""
+    doc = case.without_tool(i)
+    doc["numerics"] = dict(doc["numerics"], element_length=element_length(case)[0])
+    return parse_case(doc)
+
+
+def tool_shares(case: Case, tool: Run, baseline: Run, progress=None, cancel=None) -> ToolShares:
+    """What each tool of the case's set adds over the set without it: K more runs for K ≥ 2 tools (one tool:
+    the set without it is the baseline, no run). `tool` and `baseline` are the set's DETF runs (`detf`).
+
+    Each run without tool i holds the hookload the case's DETF basis gives a tool run (its own static one
+    for the target WOB, or the baseline's) and has nodes where tool i's ends were (`RunRequest.mesh_points`),
+    so that its mesh is the set's but for the tool's spring. The runs are checked against the limits before
+    the first starts, and step together in one batch."""
+    case.require_oscillator("what each tool adds")
+    labels = tuple(case.tool_label(i) for i in range(len(case.oscillators)))
+    if len(case.oscillators) == 1:
+        return ToolShares(full=tool, without=(baseline,), labels=labels)
+    points = tool_points(case)
+    cases, requests = [], []
+    for i in range(len(case.oscillators)):
+        reduced = without_tool_case(case, i)
+        hookload = tool_hookload(reduced, baseline)
+        mine = points[3 * i:3 * i + 3]
+        cases.append((reduced, True, hookload, mine))
+        requests.append(runner.RunRequest(reduced.document, True, tag=i, hookload=hookload, mesh_points=mine))
+    check_runs(cases, cancel=cancel)
+    expected = sum(expected_duration(c, True) for c, *_ in cases)
+    out = runner.run_batch(requests, progress=_fraction(progress, expected), cancel=cancel)
+    return ToolShares(full=tool, without=tuple(out), labels=labels)

@@ -65,17 +65,19 @@ def bit_update(v_trial, m, dt, fric, damp_c, wob_th, inv_c_rop, on_bottom, fixed
 
 
 @jit
-def advance(u, v, k, dt_over_m, stick, stick_static, damp, load, mass, osc_node, osc_pair_node, osc_amp,
-            osc_omega, bit_fric, bit_fric_static, bit_damp_c, wob_th, inv_c_rop, fixed_bit, contact_a, contact_b,
-            contact_c, fric_coef, update_contact, dt, n_samples, steps_per_sample, state, out_wob, out_vbit,
-            out_vtop, out_start, diagnostics, acc_fric, acc_slide):
+def advance(u, v, k, dt_over_m, stick, stick_static, damp, load, mass, tool_node, tool_pair_node, tool_amp,
+            tool_omega, tool_phase, bit_fric, bit_fric_static, bit_damp_c, wob_th, inv_c_rop, fixed_bit, contact_a,
+            contact_b, contact_c, fric_coef, update_contact, dt, n_samples, steps_per_sample, state, out_wob,
+            out_vbit, out_vtop, out_start, diagnostics, acc_fric, acc_slide):
     """Advance `n_samples * steps_per_sample` steps in place; write per-sample means from out_start.
 
     Arrays (N+1 nodes unless stated): u, v (m, m/s); k (N elements, N/m); dt_over_m (s/kg); stick (m/s,
     friction impulse / mass, μ_k); stick_static (m/s, the same with μ_s, used for a node at rest);
     damp (m/(m + cℓΔt)); load (N, gravity along hole, hookload on node 0);
-    mass (kg). Oscillator: force osc_amp·sin(osc_omega·t) (N) on osc_node, minus the same on
-    osc_pair_node (pump-open model) unless it is −1. contact_* / fric_coef: per-node coefficients of
+    mass (kg). Tools, K of them (arrays of K; K = 0: none): tool j's force tool_amp[j]·sin(tool_omega[j]·t +
+    tool_phase[j]) (N; rad/s, rad) on node tool_node[j], minus the same on tool_pair_node[j] (pump-open
+    model); a node −1 is none. With φ = 0 the argument is exactly ω t (t + 0.0 rounds to t; an FMA of ω·t + 0
+    too), so one tool steps bit for bit as the one-tool kernel did. contact_* / fric_coef: per-node coefficients of
     w_c² = a T² + b T + c and the capacity per unit contact force × Δt/m, used only when update_contact is
     true. `load` is modified during each step (the pulser force is added) and restored exactly.
     Outputs: mean WOB (N), mean bit and surface velocity (m/s) per sample.
@@ -84,6 +86,9 @@ def advance(u, v, k, dt_over_m, stick, stick_static, damp, load, mass, osc_node,
     × mass / Δt / steps = the mean wall-friction force, N) and acc_slide += 1 for every step the node moves.
     """
     n = u.shape[0] - 1
+    n_tools = tool_node.shape[0]
+    saved_osc = np.zeros(n_tools)
+    saved_pair = np.zeros(n_tools)
     t = state[STATE_TIME]
     on_bottom = state[STATE_ON_BOTTOM]
     hole_bottom = state[STATE_HOLE_BOTTOM]
@@ -92,15 +97,19 @@ def advance(u, v, k, dt_over_m, stick, stick_static, damp, load, mass, osc_node,
         acc_vbit = 0.0
         acc_vtop = 0.0
         for _ in range(steps_per_sample):
-            f_osc = osc_amp * math.sin(osc_omega * t)
-            # The pulser force rides on the node's load for this step (restored exactly after the sweep),
-            # which keeps the per-node loop free of branches on the node index.
-            saved_osc = load[osc_node] if osc_node >= 0 else 0.0
-            saved_pair = load[osc_pair_node] if osc_pair_node >= 0 else 0.0
-            if osc_node >= 0:
-                load[osc_node] = saved_osc + f_osc
-            if osc_pair_node >= 0:
-                load[osc_pair_node] = saved_pair - f_osc
+            # Each pulser force rides on its node's load for this step (restored exactly after the sweep, in
+            # reverse order, so tools sharing a node restore it too), which keeps the per-node loop free of
+            # branches on the node index.
+            for jt in range(n_tools):
+                f_osc = tool_amp[jt] * math.sin(tool_omega[jt] * t + tool_phase[jt])
+                on = tool_node[jt]
+                op = tool_pair_node[jt]
+                if on >= 0:
+                    saved_osc[jt] = load[on]
+                    load[on] = saved_osc[jt] + f_osc
+                if op >= 0:
+                    saved_pair[jt] = load[op]
+                    load[op] = saved_pair[jt] - f_osc
             t_prev = 0.0  # no element above the surface node
             for i in range(n):
                 ui = u[i]
@@ -131,10 +140,11 @@ def advance(u, v, k, dt_over_m, stick, stick_static, damp, load, mass, osc_node,
                 v[i] = vn
                 u[i] = ui + dt * vn
             f_bit = load[n]
-            if osc_node >= 0:
-                load[osc_node] = saved_osc
-            if osc_pair_node >= 0:
-                load[osc_pair_node] = saved_pair
+            for jt in range(n_tools - 1, -1, -1):
+                if tool_pair_node[jt] >= 0:
+                    load[tool_pair_node[jt]] = saved_pair[jt]
+                if tool_node[jt] >= 0:
+                    load[tool_node[jt]] = saved_osc[jt]
             # Bit node: spring above, gravity, then friction and rock law solved together.
             vt = v[n] + dt_over_m[n] * (f_bit - t_prev)
             jb = bit_fric_static if v[n] == 0.0 else bit_fric  # at rest: μ_s
@@ -181,11 +191,13 @@ def step_reference(u, v, state, m):
     force = m.load.copy()
     force[:-1] += tension
     force[1:] -= tension
-    f_osc = m.osc_amp * np.sin(m.osc_omega * t)
-    if m.osc_node >= 0:
-        force[m.osc_node] += f_osc  # (on the bit node too, when the tool sits at the bit)
-    if m.osc_pair_node >= 0:
-        force[m.osc_pair_node] -= f_osc
+    for node, pair, amp, omega, phase in zip(m.tool_nodes, m.tool_pair_nodes, m.tool_amps, m.tool_omegas,
+                                             m.tool_phases):
+        f_osc = amp * np.sin(omega * t + phase)
+        if node >= 0:
+            force[node] += f_osc  # (on the bit node too, when the tool sits at the bit)
+        if pair >= 0:
+            force[pair] -= f_osc
     vt = v + m.dt_over_m * force
     if m.update_contact:
         t_node = 0.5 * (np.concatenate([[tension[0]], tension]) + np.concatenate([tension, [0.0]]))
@@ -222,9 +234,9 @@ TILE_STEPS = 16
 
 
 @jit
-def advance_batch(u, v, k, dt_over_m, stick, stick_static, damp, load, top, mass_bit, osc_node, osc_pair_node,
-                  osc_amp, osc_omega, bit_fric, bit_fric_static, bit_damp_c, wob_th, inv_c_rop, fixed_bit, dt, n_samples,
-                  steps_per_sample, state, out_wob, out_vbit, out_vtop, out_start):
+def advance_batch(u, v, k, dt_over_m, stick, stick_static, damp, load, top, mass_bit, tool_node, tool_pair_node,
+                  tool_amp, tool_omega, tool_phase, bit_fric, bit_fric_static, bit_damp_c, wob_th, inv_c_rop,
+                  fixed_bit, dt, n_samples, steps_per_sample, state, out_wob, out_vbit, out_vtop, out_start):
     """`advance` for B runs in lockstep: the same step rule, run index innermost (structure of arrays).
 
     Arrays are (N+1, B) per node and run (k: (N, B)), C-contiguous, so the inner loop over runs is contiguous
@@ -234,9 +246,11 @@ def advance_batch(u, v, k, dt_over_m, stick, stick_static, damp, load, top, mass
     stick_static: friction impulse / mass for a node at rest (μ_s ≥ μ_k, so stick_static ≥ stick), used when
     its velocity is exactly 0.0; otherwise `stick` (μ_k) — the rule of the single-run kernel (pass stick for
     both where μ_s = μ_k).
-    Per-run scalars are arrays of length B: top, osc_node, osc_pair_node (row indices, −1 = none), osc_amp,
-    osc_omega, mass_bit (the bit node's mass), bit_fric, bit_fric_static (the bit at rest: μ_s), bit_damp_c,
-    wob_th, inv_c_rop, fixed_bit (bool).
+    Per-run scalars are arrays of length B: top, mass_bit (the bit node's mass), bit_fric, bit_fric_static (the
+    bit at rest: μ_s), bit_damp_c, wob_th, inv_c_rop, fixed_bit (bool). Tools, K per run (B, K): tool_node,
+    tool_pair_node (row indices, −1 = none: an empty slot or no pump-open pair), tool_amp (N), tool_omega
+    (rad/s), tool_phase (rad): tool j of run b adds amp·sin(ω t + φ) on its node, minus that on its pair node
+    (as `advance`).
     All runs share dt and steps_per_sample. state is (B, 4) (the single kernel's state per run); outputs are
     (B, S), written at columns out_start ... out_start + n_samples − 1. The contact-update option is not
     supported here (its runs take `advance`).
@@ -261,12 +275,13 @@ def advance_batch(u, v, k, dt_over_m, stick, stick_static, damp, load, top, mass
     for b in range(nb):
         on_bottom[b] = state[b, STATE_ON_BOTTOM]
         hole_bottom[b] = state[b, STATE_HOLE_BOTTOM]
+    n_tools = tool_node.shape[1]
     boundary = np.zeros((steps_t, nb))  # tension of the element above each tile's first row, per local step
-    f_osc = np.empty((steps_t, nb))  # pulser force per local step and run
+    f_osc = np.empty((steps_t, nb, n_tools))  # pulser force per local step, run and tool
     vtop_rec = np.zeros((steps_t, nb))  # surface velocity per local step (read when the bit's tile is done)
     tens = np.empty((2 * rows_t + 2) * nb)  # tensions of one tile-step, from the element above its first row
-    saved_osc = np.zeros(nb)
-    saved_pair = np.zeros(nb)
+    saved_osc = np.zeros((nb, n_tools))
+    saved_pair = np.zeros((nb, n_tools))
     acc_wob = np.zeros(nb)
     acc_vbit = np.zeros(nb)
     acc_vtop = np.zeros(nb)
@@ -287,7 +302,8 @@ def advance_batch(u, v, k, dt_over_m, stick, stick_static, damp, load, top, mass
         ts = t  # the step times, accumulated as the single kernel does (t += dt)
         for s in range(tb):
             for b in range(nb):
-                f_osc[s, b] = osc_amp[b] * math.sin(osc_omega[b] * ts)
+                for jt in range(n_tools):
+                    f_osc[s, b, jt] = tool_amp[b, jt] * math.sin(tool_omega[b, jt] * ts + tool_phase[b, jt])
             ts += dt
         for c in range(n_tiles):
             last = c == n_tiles - 1
@@ -295,16 +311,17 @@ def advance_batch(u, v, k, dt_over_m, stick, stick_static, damp, load, top, mass
                 lo = max(c * rows_t - s, 0)
                 hi = n if last else (c + 1) * rows_t - s  # rows [lo, hi) of the sweep; the bit (row n) apart
                 # The pulser force rides on its node's load while that row is in this tile-step, restored
-                # exactly after it (as `advance`); the bit's tile holds row n too.
+                # exactly after it, in reverse order (as `advance`); the bit's tile holds row n too.
                 for b in range(nb):
-                    on = osc_node[b]
-                    if on >= lo and (on < hi or (last and on == n)):
-                        saved_osc[b] = load[on, b]
-                        load[on, b] = saved_osc[b] + f_osc[s, b]
-                    op = osc_pair_node[b]
-                    if op >= lo and (op < hi or (last and op == n)):
-                        saved_pair[b] = load[op, b]
-                        load[op, b] = saved_pair[b] - f_osc[s, b]
+                    for jt in range(n_tools):
+                        on = tool_node[b, jt]
+                        if on >= lo and (on < hi or (last and on == n)):
+                            saved_osc[b, jt] = load[on, b]
+                            load[on, b] = saved_osc[b, jt] + f_osc[s, b, jt]
+                        op = tool_pair_node[b, jt]
+                        if op >= lo and (op < hi or (last and op == n)):
+                            saved_pair[b, jt] = load[op, b]
+                            load[op, b] = saved_pair[b, jt] - f_osc[s, b, jt]
                 for b in range(nb):
                     tens[b] = boundary[s, b] if lo > 0 else 0.0  # no element above the top row
                 # Two flat passes over (row, run), contiguous and free of loop-carried dependences, so they
@@ -371,12 +388,13 @@ def advance_batch(u, v, k, dt_over_m, stick, stick_static, damp, load, top, mass
                         acc_vbit[b] += vb
                         acc_vtop[b] += vtop_rec[s, b]  # (top[b] < N: a run has two nodes at least)
                 for b in range(nb):
-                    on = osc_node[b]
-                    if on >= lo and (on < hi or (last and on == n)):
-                        load[on, b] = saved_osc[b]
-                    op = osc_pair_node[b]
-                    if op >= lo and (op < hi or (last and op == n)):
-                        load[op, b] = saved_pair[b]
+                    for jt in range(n_tools - 1, -1, -1):
+                        op = tool_pair_node[b, jt]
+                        if op >= lo and (op < hi or (last and op == n)):
+                            load[op, b] = saved_pair[b, jt]
+                        on = tool_node[b, jt]
+                        if on >= lo and (on < hi or (last and on == n)):
+                            load[on, b] = saved_osc[b, jt]
                 if last:
                     in_sample += 1
                     if in_sample == steps_per_sample:

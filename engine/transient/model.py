@@ -5,7 +5,8 @@ Nodes run from the surface (0) to the bit (N). Every element's stiffness is 1/�
 gravity and friction capacity are integrals over its tributary length (half of each adjacent element),
 so a component boundary that falls inside an element is still honoured exactly in statics; boundaries
 closer than half an element to another node are not made nodes (a sliver element would force a tiny
-CFL time step). The tool's two ends are always nodes: the shock-tool spring is the element between them.
+CFL time step). Each tool's ends are always nodes: its shock-tool spring is the element between two of them.
+A string may hold several tools (`Model.tool_*`: one entry per tool, K of them; none without a tool).
 
 The initial state is the discrete static sliding (slack-off) equilibrium at the target WOB: friction at its
 limit acting up the hole on every node, WOB on the bit, hookload H on the surface node.
@@ -13,7 +14,7 @@ limit acting up the hole on every node, WOB on the bit, hookload H on the surfac
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -48,10 +49,14 @@ class Model:
     hookload: float           # N
     wob: float                # target WOB, N
     dt: float                 # s
-    osc_node: int             # -1 without a tool
-    osc_pair_node: int        # -1 unless pump-open model
-    osc_amp: float            # N
-    osc_omega: float          # rad/s
+    # The tools, K of them (empty arrays without a tool): tool j adds tool_amps[j]·sin(tool_omegas[j]·t +
+    # tool_phases[j]) (N, rad/s, rad) on node tool_nodes[j] (−1: silenced) and minus that on
+    # tool_pair_nodes[j] (−1 unless the pump-open model).
+    tool_nodes: np.ndarray    # int64 (K,)
+    tool_pair_nodes: np.ndarray  # int64 (K,)
+    tool_amps: np.ndarray     # N (K,)
+    tool_omegas: np.ndarray   # rad/s (K,)
+    tool_phases: np.ndarray   # rad (K,)
     wob_th: float             # N
     inv_c_rop: float          # 1/C_ROP, N·s/m
     fixed_bit: bool
@@ -63,7 +68,36 @@ class Model:
     trib: np.ndarray          # tributary length per node, m
     element_length: float     # requested element length after any refinement, m
     notes: tuple[str, ...] = ()
-    pump_open_force: float = 0.0  # mean pump-open force, a static pair across the shock tool, N
+    # The mean pump-open force of each tool (K,), a static pair across its shock tool, N (in `load` already).
+    tool_pump_open: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def n_tools(self) -> int:
+        """K, the number of tools in the string (0: a baseline)."""
+        return len(self.tool_nodes)
+
+    # The first tool's forcing (a one-tool model's): node, pair node, amplitude (N), ω (rad/s); −1 / 0.0
+    # without a tool.
+    @property
+    def osc_node(self) -> int:
+        return int(self.tool_nodes[0]) if self.n_tools else -1
+
+    @property
+    def osc_pair_node(self) -> int:
+        return int(self.tool_pair_nodes[0]) if self.n_tools else -1
+
+    @property
+    def osc_amp(self) -> float:
+        return float(self.tool_amps[0]) if self.n_tools else 0.0
+
+    @property
+    def osc_omega(self) -> float:
+        return float(self.tool_omegas[0]) if self.n_tools else 0.0
+
+    @property
+    def pump_open_force(self) -> float:
+        """The tools' mean pump-open forces summed, N (one tool: its own)."""
+        return float(np.sum(self.tool_pump_open))
 
     @property
     def dt_over_m(self):
@@ -103,34 +137,44 @@ class Model:
 
     def kernel_args(self) -> tuple:
         """The model's arguments of the single-run kernel `dynamics.advance`, in its order: everything from k
-        to dt (the 23 between the state arrays u, v and the sample count)."""
+        to dt (the 24 between the state arrays u, v and the sample count)."""
         return (self.k, self.dt_over_m, self.stick, self.stick_static, self.damp, self.load, self.mass,
-                self.osc_node, self.osc_pair_node, self.osc_amp, self.osc_omega, self.bit_fric,
+                self.tool_nodes, self.tool_pair_nodes, self.tool_amps, self.tool_omegas, self.tool_phases,
+                self.bit_fric,
                 self.bit_fric_static, self.bit_damp_c, self.wob_th, self.inv_c_rop, self.fixed_bit,
                 self.contact_a, self.contact_b, self.contact_c, self.fric_coef, self.update_contact, self.dt)
 
 
+def _tools(oscillator) -> tuple[Oscillator, ...]:
+    """None, one Oscillator or several, as a tuple."""
+    if oscillator is None:
+        return ()
+    return (oscillator,) if isinstance(oscillator, Oscillator) else tuple(oscillator)
+
+
 def element_length_for(requested: float | None, pipe_segments: tuple[Segment, ...],
-                       oscillator: Oscillator | None) -> tuple[float, tuple[str, ...]]:
+                       oscillator) -> tuple[float, tuple[str, ...]]:
     """Element length (m) of a case's mesh, and notes: `requested` (numerics.element_length) or, if None, the
     default from accuracy. The same for the tool run and its baseline (both pass the string without the tool
-    and the case's oscillator), so DETF compares two runs on one mesh.
+    and the case's oscillator), so DETF compares two runs on one mesh. `oscillator`: None, one Oscillator or
+    a tuple of them (several tools: the highest frequency and the shortest tool element set the mesh).
 
     A requested length that cannot resolve the wavelength λ = c_min / f (POINTS_PER_WAVELENGTH) is refined
     to λ / POINTS_PER_WAVELENGTH, with a note.
     """
-    if oscillator is None:
+    tools = _tools(oscillator)
+    if not tools:
         return (NO_TOOL_ELEMENT_LENGTH if requested is None else requested), ()
-    wavelength = min(s.component.wave_speed for s in pipe_segments) / oscillator.frequency
+    frequency = max(o.frequency for o in tools)
+    wavelength = min(s.component.wave_speed for s in pipe_segments) / frequency
     if requested is None:
-        tool_elements = [oscillator.shock_tool_length]
-        if oscillator.pulser_length > 0:
-            tool_elements.append(oscillator.pulser_length)
+        tool_elements = [o.shock_tool_length for o in tools] + [o.pulser_length for o in tools
+                                                                 if o.pulser_length > 0]
         return min(wavelength / ACCURATE_POINTS_PER_WAVELENGTH, *tool_elements), ()
     limit = wavelength / POINTS_PER_WAVELENGTH
     if requested > limit:
         return limit, (f"element length {requested:g} m cannot resolve the {wavelength:.0f} m wavelength at "
-                       f"{oscillator.frequency:g} Hz; refined to {limit:.2f} m",)
+                       f"{frequency:g} Hz; refined to {limit:.2f} m",)
     return requested, ()
 
 
@@ -179,7 +223,7 @@ def _cumulative_piecewise(edges, values, x):
 
 
 def assemble(segments, bit_depth, trajectory, static: TorqueDrag, mu_cased, mu_open, casing_shoe,
-             buoyancy_factor, damping_per_length, oscillator: Oscillator | None, wob, wob_th, c_rop,
+             buoyancy_factor, damping_per_length, oscillator, wob, wob_th, c_rop,
              element_length, time_step_safety=0.9, fixed_bit=False, update_contact=False,
              tool_active=True, plastic_viscosity=0.0, hole_diameter=0.2159, notes=(), static_friction_ratio=1.0,
              pump_open_force=0.0, mesh_points=()) -> Model:
@@ -193,17 +237,20 @@ def assemble(segments, bit_depth, trajectory, static: TorqueDrag, mu_cased, mu_o
     `tool_active=False` keeps the tool's geometry but silences the pulser (not the study's baseline, which
     uses the string without the tool; kept for diagnostics).
     static_friction_ratio: μ_s/μ_k (a node at rest is held by ratio × its kinetic capacity).
-    pump_open_force (N): the mean pump-open force of the tool, a constant pair across the shock tool (+ down
-    on its lower node, − on its upper node), in the static state and in the run's loads alike.
+    oscillator: None, one Oscillator or a tuple of them (several tools in the string, none overlapping).
+    pump_open_force (N): the mean pump-open force of the tool (a tuple: of each tool), a constant pair across
+    its shock tool (+ down on its lower node, − on its upper node), in the static state and the run's loads.
     mesh_points: further nodes (distances from the bit, m; `node_distances`).
     """
     notes = list(notes)
-    if oscillator is not None:
-        singles = ((oscillator.pulser_distance, oscillator.distance_from_bit + oscillator.length),)
-        if oscillator.pulser_length > 0:
-            singles += ((oscillator.distance_from_bit, oscillator.pulser_distance),)
-    else:
-        singles = ()
+    tools = _tools(oscillator)
+    pump_open = (tuple(pump_open_force) if isinstance(pump_open_force, (tuple, list, np.ndarray))
+                 else (pump_open_force,) * len(tools))
+    singles = ()
+    for o in tools:
+        singles += ((o.pulser_distance, o.distance_from_bit + o.length),)
+        if o.pulser_length > 0:
+            singles += ((o.distance_from_bit, o.pulser_distance),)
     dist = node_distances(segments, bit_depth, element_length, singles, mesh_points)
     md = bit_depth - dist[::-1]  # surface first
     n = len(md) - 1
@@ -213,16 +260,15 @@ def assemble(segments, bit_depth, trajectory, static: TorqueDrag, mu_cased, mu_o
     m_md, c_md = lin_mass[::-1], compliance[::-1]
     cum_c = _cumulative_piecewise(e_md, c_md, md)
     elem_compliance = np.diff(cum_c)
-    if oscillator is not None:
+    tops, nodes, pairs = [], [], []
+    for o in tools:
         # The shock tool: the element between the tool's two end nodes is the spring k_shock.
-        top_md = bit_depth - (oscillator.distance_from_bit + oscillator.length)
+        top_md = bit_depth - (o.distance_from_bit + o.length)
         j = int(np.argmin(np.abs(md - top_md)))
-        elem_compliance[j] = 1.0 / oscillator.shock_tool_stiffness
-        osc_node = j + 1 if tool_active else -1
-        pair = j if (tool_active and oscillator.force_model == "pump_open") else -1
-        amp, omega = oscillator.force_amplitude, 2 * math.pi * oscillator.frequency
-    else:
-        osc_node, pair, amp, omega = -1, -1, 0.0, 0.0
+        elem_compliance[j] = 1.0 / o.shock_tool_stiffness
+        tops.append(j)
+        nodes.append(j + 1 if tool_active else -1)
+        pairs.append(j if (tool_active and o.force_model == "pump_open") else -1)
     k = 1.0 / elem_compliance
     # Tributary bounds: midpoints between nodes, clipped at surface and bit.
     bounds = np.concatenate([[md[0]], 0.5 * (md[1:] + md[:-1]), [md[-1]]])
@@ -234,10 +280,11 @@ def assemble(segments, bit_depth, trajectory, static: TorqueDrag, mu_cased, mu_o
     fric = np.diff(np.interp(bounds, static.md, static.cum_friction))
     # The mean pump-open force: an internal pair, so the hookload is unchanged and only the shock tool's
     # tension (and stretch) grows by it.
-    if oscillator is not None and pump_open_force:
-        gravity = gravity.copy()
-        gravity[j + 1] += pump_open_force
-        gravity[j] -= pump_open_force
+    for j, force in zip(tops, pump_open):
+        if force:
+            gravity = gravity.copy()
+            gravity[j + 1] += force
+            gravity[j] -= force
     if damping_per_length is None:
         damping_per_length = couette_drag(plastic_viscosity, hole_diameter, _piecewise_at(e_md, od[::-1], md))
     damp_c = damping_per_length * trib
@@ -271,14 +318,38 @@ def assemble(segments, bit_depth, trajectory, static: TorqueDrag, mu_cased, mu_o
     mu = np.where(md <= casing_shoe, mu_cased, mu_open)
     contact_scale = np.where(wc0 > 1e-9, fric / np.where(wc0 > 1e-9, wc0, 1.0), mu * trib)
     return Model(md=md, mass=mass, k=k, load=load, fric=fric, fric_static=fric * static_friction_ratio, damp_c=damp_c, u0=u0, tension0=tension,
-                 hookload=float(hookload), wob=float(wob), dt=dt, osc_node=osc_node, osc_pair_node=pair,
-                 osc_amp=float(amp), osc_omega=float(omega), wob_th=float(wob_th), inv_c_rop=1.0 / c_rop,
+                 hookload=float(hookload), wob=float(wob), dt=dt, tool_nodes=np.array(nodes, dtype=np.int64),
+                 tool_pair_nodes=np.array(pairs, dtype=np.int64),
+                 tool_amps=np.array([o.force_amplitude for o in tools], dtype=float),
+                 tool_omegas=np.array([2 * math.pi * o.frequency for o in tools], dtype=float),
+                 tool_phases=np.array([o.phase for o in tools], dtype=float),
+                 wob_th=float(wob_th), inv_c_rop=1.0 / c_rop,
                  fixed_bit=bool(fixed_bit), update_contact=bool(update_contact), contact_a=ca, contact_b=cb,
                  contact_c=cc, contact_scale=contact_scale, trib=trib, element_length=element_length, notes=tuple(notes),
-                 pump_open_force=float(pump_open_force) if oscillator is not None else 0.0)
+                 tool_pump_open=np.array([float(f) for f in pump_open], dtype=float))
 
 
 def _piecewise_at(edges, values, x):
     """Value of a piecewise-constant function at x (right-continuous; last value at the end)."""
     idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(values) - 1)
     return values[idx]
+
+
+def tool_table(models, offsets=None) -> tuple[np.ndarray, ...]:
+    """The tools of several runs as the batched kernels take them: (tool_node, tool_pair_node, tool_amp,
+    tool_omega, tool_phase), each (B, K) for B models with K = the most tools any has (at least 1); a run's
+    unused slots have node −1 and amplitude 0. `offsets` (B ints): added to each run's node indices (its
+    padding rows above the surface in `dynamics.advance_batch`); None: 0."""
+    nb = len(models)
+    width = max([1] + [m.n_tools for m in models])
+    node = np.full((nb, width), -1, dtype=np.int64)
+    pair = np.full((nb, width), -1, dtype=np.int64)
+    amp, omega, phase = (np.zeros((nb, width)) for _ in range(3))
+    for b, m in enumerate(models):
+        p = 0 if offsets is None else int(offsets[b])
+        kt = m.n_tools
+        node[b, :kt] = np.where(m.tool_nodes >= 0, m.tool_nodes + p, -1)
+        # (a silenced tool's pair is silent too, as its node)
+        pair[b, :kt] = np.where((m.tool_pair_nodes >= 0) & (m.tool_nodes >= 0), m.tool_pair_nodes + p, -1)
+        amp[b, :kt], omega[b, :kt], phase[b, :kt] = m.tool_amps, m.tool_omegas, m.tool_phases
+    return node, pair, amp, omega, phase

@@ -93,11 +93,14 @@ def friction_record(model: Model, acc_fric, acc_slide, du, dv, t_first, steps, t
     du, dv: the change of the node displacements (m) and velocities (m/s) over them; t_first: the time of the
     first averaged step (s); tool_md: MD of the tool's top and bottom (m), None without the tool."""
     span = steps * model.dt
-    # The pulser's mean force over exactly the averaged steps (its force at each step's start time).
+    # The pulsers' mean force over exactly the averaged steps (each force at each step's start time); a
+    # pump-open tool's pair sums to zero.
     t = t_first + model.dt * np.arange(steps)
-    osc = model.osc_amp * float(np.mean(np.sin(model.osc_omega * t))) if model.osc_node >= 0 else 0.0
-    if model.osc_pair_node >= 0:
-        osc = 0.0  # the pump-open model's pair sums to zero
+    osc = 0.0
+    for node, pair, amp, omega, phase in zip(model.tool_nodes, model.tool_pair_nodes, model.tool_amps,
+                                             model.tool_omegas, model.tool_phases):
+        if node >= 0 and pair < 0:
+            osc += amp * float(np.mean(np.sin(omega * t + phase)))
     bounds = np.concatenate([[model.md[0]], 0.5 * (model.md[1:] + model.md[:-1]), [model.md[-1]]])
     return FrictionRecord(
         md=model.md.copy(), bounds=bounds, friction=acc_fric * model.mass / model.dt / steps,

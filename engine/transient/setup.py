@@ -25,10 +25,12 @@ def trajectory_of(case: Case) -> Trajectory:
 
 
 def segments_of(case: Case, with_tool: bool):
-    """The case's string laid out from the bit up, with the tool in place if `with_tool` (and the case has one)."""
+    """The case's string laid out from the bit up, with its tools in place if `with_tool` (and the case has any)."""
     segs = lay_out(case.string, case.bit_depth)
     # No oscillator block (a T&D-only case): the string as it is.
-    return insert_oscillator(segs, case.oscillator) if with_tool and case.oscillator is not None else segs
+    for osc in (case.oscillators if with_tool else ()):
+        segs = insert_oscillator(segs, osc)
+    return segs
 
 
 def buoyancy(case: Case) -> float:
@@ -43,10 +45,11 @@ def tool_md(case: Case) -> tuple[float, float]:
     return (case.bit_depth - o.distance_from_bit - o.length, case.bit_depth - o.distance_from_bit)
 
 
-def tool_points(case: Case) -> tuple[float, float, float]:
-    """The distances from the bit (m) of the tool's nodes: its bottom, the pulser's top, its top."""
-    o = case.oscillator
-    return (o.distance_from_bit, o.pulser_distance, o.distance_from_bit + o.length)
+def tool_points(case: Case) -> tuple[float, ...]:
+    """The distances from the bit (m) of the tools' nodes: each tool's bottom, its pulser's top and its top
+    (one tool: those three), in the order of `case.oscillators`."""
+    return tuple(x for o in case.oscillators
+                 for x in (o.distance_from_bit, o.pulser_distance, o.distance_from_bit + o.length))
 
 
 def torque_drag(case: Case, mode: str = "slackoff", wob: float | None = None, with_tool: bool = True,
@@ -109,9 +112,9 @@ def _model_at(case: Case, with_tool: bool, wob: float, coarsen: float = 1.0, mes
                          buckling_loads=False, **_pump_open_pair(case, with_tool))  # the model needs no loads
     check_reachable(static)
     n = case.numerics
-    pump_open = case.tool.pump_open_force if (with_tool and case.tool is not None) else 0.0
+    pump_open = tuple(t.pump_open_force for t in case.tools) if with_tool else ()
     model = assemble(segs, case.bit_depth, traj, static, case.hole.friction_cased, case.hole.friction_open,
-                     case.hole.casing_shoe, buoyancy(case), n.damping, case.oscillator if with_tool else None,
+                     case.hole.casing_shoe, buoyancy(case), n.damping, case.oscillators if with_tool else None,
                      wob, case.drilling.wob_threshold, case.drilling.c_rop, h,
                      time_step_safety=n.time_step_safety, fixed_bit=n.bit_model == "fixed",
                      update_contact=n.contact_update, plastic_viscosity=case.mud.plastic_viscosity,
@@ -127,7 +130,7 @@ def element_length(case: Case, coarsen: float = 1.0) -> tuple[float, tuple[str, 
     """The case's element length (m) and notes, the same for the tool run and its baseline (see
     `engine.transient.model.element_length_for`); `coarsen` multiplies it (a coarser companion run)."""
     h, notes = element_length_for(case.numerics.element_length, lay_out(case.string, case.bit_depth),
-                                  case.oscillator)
+                                  case.oscillators)
     return h * coarsen, notes
 
 
@@ -138,7 +141,7 @@ def _check_mesh(case: Case, segs, with_tool: bool, element: float) -> None:
     requested = case.numerics.element_length
     limits.check_mesh(case.bit_depth, requested if (with_tool and requested) else element,
                       min(s.component.wave_speed for s in segs),
-                      case.oscillator.frequency if with_tool else None, POINTS_PER_WAVELENGTH)
+                      max(o.frequency for o in case.oscillators) if with_tool else None, POINTS_PER_WAVELENGTH)
 
 
 def check_reachable(static: TorqueDrag) -> None:
@@ -155,10 +158,11 @@ def check_reachable(static: TorqueDrag) -> None:
 
 
 def _pump_open_pair(case: Case, with_tool: bool) -> dict:
-    """soft_string's point forces for the mean pump-open force: + down at the shock tool's lower end, − at
-    its top (distances from the bit, N); none without the tool or the force."""
-    force = case.tool.pump_open_force if (with_tool and case.tool is not None) else 0.0
-    if not force:
-        return {}
-    osc = case.oscillator
-    return {"point_forces": ((osc.pulser_distance, force), (osc.distance_from_bit + osc.length, -force))}
+    """soft_string's point forces for the mean pump-open force of each tool: + down at its shock tool's lower
+    end, − at its top (distances from the bit, N); none without a tool or the force."""
+    pairs = ()
+    for osc, tool in zip(case.oscillators if with_tool else (), case.tools):
+        if tool.pump_open_force:
+            force = tool.pump_open_force
+            pairs += ((osc.pulser_distance, force), (osc.distance_from_bit + osc.length, -force))
+    return {"point_forces": pairs} if pairs else {}

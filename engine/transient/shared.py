@@ -33,6 +33,7 @@ from engine.case import canonical_json
 from engine.errors import InputError
 from engine.jit import jit
 from engine.transient.dynamics import STATE_HOLE_BOTTOM, STATE_ON_BOTTOM, STATE_TIME, bit_update
+from engine.transient.model import tool_table
 from engine.transient.steppers import BatchGroup
 
 # A row is shared where every run's value agrees with the first run's within this (relative): the runs' models
@@ -220,10 +221,10 @@ class SharedGroup:
         for a in per_run.values():
             differs |= np.any(np.abs(a - a[:, :1]) > SHARE_RTOL * np.abs(a[:, :1]), axis=1)
         differs[0] = differs[-1] = True  # the surface (its hookload) and the bit are always the runs' own
-        for m in models:
-            for node in (m.osc_node, m.osc_pair_node):
-                if node >= 0:
-                    differs[node] = True  # the forcing is added on special rows only
+        self.tool_node, self.tool_pair_node, self.tool_amp, self.tool_omega, self.tool_phase = tool_table(models)
+        for node in np.concatenate([self.tool_node.ravel(), self.tool_pair_node.ravel()]):
+            if node >= 0:
+                differs[node] = True  # the forcing is added on special rows only
         self.special = np.full(rows, -1, dtype=np.int64)
         self.special[differs] = np.arange(int(differs.sum()))
         first = models[0]
@@ -234,13 +235,6 @@ class SharedGroup:
         self.u = np.ascontiguousarray(np.stack([m.u0 for m in models], axis=1))
         self.v = np.zeros((rows, nb))
         self.state = np.array([(0.0, 1.0, m.u0[-1], 0.0) for m in models])
-        # One tool per run today (K = 1); several tools fill more columns (node −1 = an empty slot).
-        self.tool_node = np.array([[m.osc_node] for m in models], dtype=np.int64)
-        self.tool_pair_node = np.array([[m.osc_pair_node if m.osc_node >= 0 else -1] for m in models],
-                                       dtype=np.int64)
-        self.tool_amp = np.array([[m.osc_amp] for m in models])
-        self.tool_omega = np.array([[m.osc_omega] for m in models])
-        self.tool_phase = np.zeros((nb, 1))
         self.mass_bit = np.array([m.mass[-1] for m in models])
         self.bit_fric = np.array([m.bit_fric for m in models])
         self.bit_fric_static = np.array([m.bit_fric_static for m in models])

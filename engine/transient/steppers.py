@@ -16,6 +16,7 @@ import numpy as np
 
 from engine.errors import InputError
 from engine.transient import dynamics
+from engine.transient.model import tool_table
 
 
 @dataclass
@@ -68,11 +69,8 @@ class BatchGroup:
         self.stick_static = np.zeros((rows, nb))
         self.damp[:] = 1.0
         self.top = np.empty(nb, dtype=np.int64)
-        self.osc_node = np.empty(nb, dtype=np.int64)
-        self.osc_pair_node = np.empty(nb, dtype=np.int64)
         self.state = np.zeros((nb, 4))
-        scalars = ("mass_bit", "osc_amp", "osc_omega", "bit_fric", "bit_fric_static", "bit_damp_c", "wob_th",
-                   "inv_c_rop")
+        scalars = ("mass_bit", "bit_fric", "bit_fric_static", "bit_damp_c", "wob_th", "inv_c_rop")
         for name in scalars:
             setattr(self, name, np.empty(nb))
         self.fixed_bit = np.empty(nb, dtype=np.bool_)
@@ -89,21 +87,23 @@ class BatchGroup:
             self.damp[p:, b] = m.damp
             self.load[p:, b] = m.load
             self.top[b] = p
-            self.osc_node[b] = m.osc_node + p if m.osc_node >= 0 else -1
-            self.osc_pair_node[b] = m.osc_pair_node + p if m.osc_pair_node >= 0 else -1
             self.state[b] = (0.0, 1.0, m.u0[-1], 0.0)
-            for name, value in zip(scalars, (m.mass[-1], m.osc_amp, m.osc_omega, m.bit_fric, m.bit_fric_static,
+            for name, value in zip(scalars, (m.mass[-1], m.bit_fric, m.bit_fric_static,
                                              m.bit_damp_c, m.wob_th, m.inv_c_rop)):
                 getattr(self, name)[b] = value
             self.fixed_bit[b] = m.fixed_bit
+        # The tools, (B, K) (K: the most any run has), on the padded rows.
+        self.tool_node, self.tool_pair_node, self.tool_amp, self.tool_omega, self.tool_phase = \
+            tool_table(models, self.top)
         n_max = max(j.n_max for j in self.jobs)
         self.out = [np.empty((nb, n_max)) for _ in range(3)]
 
     def advance(self, start: int, count: int, checkpoint: bool = True) -> None:
         """Step every run `count` samples from sample `start` (`checkpoint` is for the single run's marks)."""
         dynamics.advance_batch(self.u, self.v, self.k, self.dt_over_m, self.stick, self.stick_static, self.damp,
-                               self.load, self.top, self.mass_bit, self.osc_node, self.osc_pair_node, self.osc_amp,
-                               self.osc_omega, self.bit_fric, self.bit_fric_static, self.bit_damp_c, self.wob_th,
+                               self.load, self.top, self.mass_bit, self.tool_node, self.tool_pair_node, self.tool_amp,
+                               self.tool_omega, self.tool_phase, self.bit_fric, self.bit_fric_static, self.bit_damp_c,
+                               self.wob_th,
                                self.inv_c_rop,
                                self.fixed_bit, self.dt, count, self.sps, self.state, *self.out, start)
         for b, j in enumerate(self.jobs):
@@ -126,11 +126,11 @@ class BatchGroup:
         trim = int(min(self.top[keep]))
         for name in ("u", "v", "k", "dt_over_m", "stick", "stick_static", "damp", "load"):
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[trim:, keep]))
-        for name in ("top", "osc_node", "osc_pair_node"):
+        for name in ("top", "tool_node", "tool_pair_node"):
             a = getattr(self, name)[keep]
-            setattr(self, name, np.where(a >= 0, a - trim, -1) if name != "top" else a - trim)
-        for name in ("mass_bit", "osc_amp", "osc_omega", "bit_fric", "bit_fric_static", "bit_damp_c", "wob_th",
-                     "inv_c_rop", "fixed_bit"):
+            setattr(self, name, np.ascontiguousarray(np.where(a >= 0, a - trim, -1) if name != "top" else a - trim))
+        for name in ("mass_bit", "tool_amp", "tool_omega", "tool_phase", "bit_fric", "bit_fric_static", "bit_damp_c",
+                     "wob_th", "inv_c_rop", "fixed_bit"):
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[keep]))
         self.state = np.ascontiguousarray(self.state[keep])
         self.out = [np.ascontiguousarray(o[keep]) for o in self.out]

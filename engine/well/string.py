@@ -106,7 +106,8 @@ class Oscillator:
     distance_from_bit is measured from the bit to the tool's lower end. The shock tool is a spring of stiffness
     `shock_tool_stiffness` (N/m); the pulser node is its lower end, on top of the (rigid steel) pulser body.
     Pulser force F = force_amplitude (N) · sin(2π · frequency (Hz) · t). force_model "pulser" (the study's)
-    applies F to the pulser node; "pump_open" applies +F / −F across the shock tool.
+    applies F to the pulser node; "pump_open" applies +F / −F across the shock tool. `phase` (rad): the force
+    is F sin(2π f t + phase) — one of several tools in a string may be set against the others (0: in step).
     """
 
     distance_from_bit: float
@@ -120,10 +121,11 @@ class Oscillator:
     id: float = 0.076
     linear_mass: float = 150.0
     youngs_modulus: float = STEEL_E
+    phase: float = 0.0
 
     def __post_init__(self):
         for f in ("distance_from_bit", "force_amplitude", "frequency", "shock_tool_stiffness", "length",
-                  "shock_tool_length", "od", "id", "linear_mass", "youngs_modulus"):
+                  "shock_tool_length", "od", "id", "linear_mass", "youngs_modulus", "phase"):
             object.__setattr__(self, f, float(getattr(self, f)))
         if self.force_model not in ("pulser", "pump_open"):
             raise InputError(f"oscillator.force_model: {self.force_model!r} is not 'pulser' or 'pump_open'")

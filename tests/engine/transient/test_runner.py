@@ -70,8 +70,9 @@ def test_batched_kernel_tiles_match_the_single_kernel_at_their_edges(study_case,
     n = base.n_nodes - 1
     assert (n < r) == (document_nodes == "tiny")
     rows = sorted({x for x in (0, 1, r - 2, r - 1, r, r + 1, 2 * r - 7, 3 * r, n - 1, n) if 0 <= x <= n})
-    models = [replace(base, osc_node=x, osc_pair_node=(x + 1 if x < n else x - 1) if i % 2 else -1,
-                      osc_amp=2e4 + 100 * i)
+    models = [replace(base, tool_nodes=np.array([x]),
+                      tool_pair_nodes=np.array([(x + 1 if x < n else x - 1) if i % 2 else -1]),
+                      tool_amps=np.array([2e4 + 100 * i]))
               for i, x in enumerate(rows)]
     steps = 3 * dynamics.TILE_STEPS + 5
     jobs = [Job(i, None, m, True, None, steps, True) for i, m in enumerate(models)]
@@ -111,9 +112,9 @@ def test_static_friction_holds_a_node_the_kinetic_would_let_slide():
                     load=np.array([[f], [0.0]]))
         out = [np.empty((1, 1)) for _ in range(3)]
         dynamics.advance_batch(u, v, k, args["dt_over_m"], args["stick"], args["stick_static"], args["damp"],
-                               args["load"], np.zeros(1, np.int64), np.ones(1), np.full(1, -1), np.full(1, -1),
-                               np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1),
-                               np.zeros(1), np.ones(1, np.bool_), dt, 1, 1, np.array([[0.0, 1.0, 0.0, 0.0]]), *out, 0)
+                               args["load"], np.zeros(1, np.int64), np.ones(1), np.full((1, 1), -1),
+                               np.full((1, 1), -1), np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)),
+                               np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.ones(1, np.bool_), dt, 1, 1, np.array([[0.0, 1.0, 0.0, 0.0]]), *out, 0)
         return v[0, 0]
     assert run(0.0) == 0.0  # at rest: static friction holds
     assert run(1e-3) == pytest.approx(1e-3 + 0.5 * f * dt / m)  # moving: kinetic friction only
