@@ -43,7 +43,7 @@ def cmd_simulate(args, out: Output):
     frame = {"time_s": baseline.time, out.name("wob_without_tool", "force"): out.array(baseline.wob, "force"),
              out.name("hookload_without_tool", "force"): out.array(np.full_like(baseline.wob, baseline.hookload), "force")}
     if not args.no_tool:
-        show = progress_printer("with the oscillator")
+        show = progress_printer("with the oscillator" if len(case.oscillators) == 1 else "with the tools")
         tool = study.simulate(case, with_tool=True, progress=show, companion=not gain,
                               hookload=study.tool_hookload(case, baseline), diagnostics=gain)
         end_progress(show)
@@ -62,6 +62,11 @@ def cmd_simulate(args, out: Output):
             out.name("distance_from_bit", "length"): out.value(case.oscillator.distance_from_bit, "length"),
         })
         summary.update(_tool_summary(case, d, out))
+        if "oscillators" in case.document:  # a set of tools: the DETF above is the set's; what each adds
+            show = progress_printer("the set without each tool")
+            shares = study.tool_shares(case, tool, baseline, progress=show)
+            end_progress(show)
+            summary["tools"] = _shares_summary(case, d, shares, out)
         if args.gain_out:
             summary["gain"] = _write_gain(study.friction_release(d), args.gain_out, out)
         frame[out.name("wob_with_tool", "force")] = out.array(tool.wob, "force")
@@ -106,6 +111,36 @@ def _tool_summary(case, d, out: Output) -> dict:
                           out.name("md", "length"): out.value(p["md_m"], "length"),
                           "inclination_deg": p["inclination_deg"], "joints_below": p["joints_below"],
                           "text": p["text"]}}
+
+
+def _shares_summary(case, d, shares, out: Output) -> list[dict]:
+    """Each tool of a set as run, and what it adds over the set without it (±: the two runs' sampling
+    errors), in the output units; also said on stderr, one line for the set and one per tool."""
+    force, length = display("force", out.system), display("length", out.system)
+
+    def words(x):
+        return f"{convert(x, 'force', force.unit):.2f}"
+
+    say(f"DETF of the set of {len(case.oscillators)} tools against no tool: {words(d.value)} ± "
+        f"{words(d.error)} {force.label}")
+    rows = []
+    for i, (osc, tool) in enumerate(zip(case.oscillators, case.tools)):
+        adds, err = shares.adds(i), shares.adds_error(i)
+        where = f"{convert(osc.distance_from_bit, 'length', length.unit):.0f} {length.label}"
+        say(f"{shares.labels[i]} at {where} from the bit adds {words(adds)} ± {words(err)} {force.label} over "
+            "the set without it")
+        rows.append({"label": shares.labels[i],
+                     out.name("distance_from_bit", "length"): out.value(osc.distance_from_bit, "length"),
+                     "frequency_Hz": osc.frequency,
+                     out.name("force_amplitude", "force"): out.value(osc.force_amplitude, "force"),
+                     "phase_deg": math.degrees(osc.phase), "force_model": osc.force_model,
+                     out.name("shock_tool_stiffness", "stiffness"): out.value(osc.shock_tool_stiffness, "stiffness"),
+                     out.name("pump_open_force", "force"): out.value(tool.pump_open_force, "force"),
+                     "catalogue": tool.catalogue,
+                     out.name("adds", "force"): out.value(adds, "force"),
+                     out.name("adds_err", "force"): out.value(err, "force"),
+                     out.name("mean_wob_without_it", "force"): out.value(shares.without[i].mean_wob, "force")})
+    return rows
 
 
 def _write_gain(g, path, out: Output) -> dict:
