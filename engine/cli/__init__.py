@@ -66,7 +66,9 @@ def parser() -> argparse.ArgumentParser:
     common(m)
     m.add_argument("--x", required=True, help="KEY=START:STOP:STEP (or KEY=v1,v2,...), e.g. "
                                               "oscillator.distance_from_bit=75:450:25")
-    m.add_argument("--y", required=True, help="KEY=START:STOP:STEP, e.g. oscillator.frequency=10Hz:25Hz:5Hz")
+    m.add_argument("--y", required=True, help="KEY=START:STOP:STEP, e.g. oscillator.frequency=10Hz:25Hz:5Hz; "
+                                              "two tools: spacing=50:400:25 (bottom to bottom) with --x the lower "
+                                              "tool's oscillators.<i>.distance_from_bit")
     m.add_argument("--scheduler", help=scheduler_help)
     u = sub.add_parser("uncertainty", help="P10/P50/P90 of DETF over a Latin-hypercube sample of uncertain inputs")
     common(u)

@@ -15,17 +15,24 @@ def cmd_map(args, out: Output):
     """`detf map`: the DETF over the --x by --y grid, its best cell and its most robust neighbourhood."""
     import pandas as pd
 
-    from engine.study.designmap import ROBUST_RULE, design_map
+    from engine.study.designmap import ROBUST_RULE, SPACING, design_map, pair_map
 
     case = load(args)
-    xk, xd, xv = parse_axis(case, args.x, "--x")
-    yk, yd, yv = parse_axis(case, args.y, "--y")
+    pair = args.y.split("=", 1)[0].strip() == SPACING
+    if pair:  # two tools: the lower one's distance from the bit × the spacing to the upper one
+        xk, xd, xv, yk, yd, yv = _pair_axes(case, args)
+    else:
+        xk, xd, xv = parse_axis(case, args.x, "--x")
+        yk, yd, yv = parse_axis(case, args.y, "--y")
     if xk == yk:
         raise InputError(f"--y {shorten(yk)!r}: the same key as --x", key="--y")
     for n in case.notes:
         say(f"note: {n}")
     with executor_for(args) as executor:
-        m = design_map(case, xk, xv, yk, yv, executor=executor, progress=run_progress)
+        if pair:
+            m = pair_map(case, xv, yv, executor=executor, progress=run_progress)
+        else:
+            m = design_map(case, xk, xv, yk, yv, executor=executor, progress=run_progress)
     f = m.frame()
     xn, yn = out.name(xk, xd), out.name(yk, yd)
     rows = pd.DataFrame({xn: out.array(f["x"], xd), yn: out.array(f["y"], yd),
@@ -45,6 +52,13 @@ def cmd_map(args, out: Output):
     summary = {"case": case.name, "units": out.system, "x": xk, "y": yk, "cells": len(rows),
                "best_cell": cell(m.best), "best_robust_region": cell(m.robust),
                "robust_rule": ROBUST_RULE}
+    if m.spacing is not None:
+        sp = m.spacing
+        summary["spacing_lines"] = {out.name("lower_tool_distance_from_bit", "length"): out.value(sp["lower_m"], "length"),
+                                    out.name("wavelength", "length"): out.value(sp["wavelength_m"], "length"),
+                                    "frequency_Hz": sp["frequency_hz"],
+                                    out.name("quarter_wave", "length"): [out.value(d, "length") for d in sp["quarter_m"]],
+                                    out.name("half_wave", "length"): [out.value(d, "length") for d in sp["half_m"]]}
     if m.lines is not None:
         summary["quarter_wave"] = [{"value": v["value"], out.name("wavelength", "length"):
                                     out.value(v["wavelength_m"], "length"),
@@ -53,6 +67,23 @@ def cmd_map(args, out: Output):
                                    for v in m.lines]
     summary["notes"] = list(dict.fromkeys(case.notes + m.notes))
     return write_rows(args, rows, summary, inline="rows")
+
+
+def _pair_axes(case, args) -> tuple:
+    """A pair map's axes: --x the lower tool's distance from the bit (oscillators.<i>.distance_from_bit of the
+    lower tool), --y spacing=START:STOP:STEP (bottom to bottom, a length). Refused by flag otherwise."""
+    from engine.study.designmap import SPACING, pair_tools
+
+    lo, _ = pair_tools(case)
+    want = f"oscillators.{lo}.distance_from_bit"
+    if "=" not in args.x or args.x.split("=", 1)[0].strip() != want:
+        raise InputError(f"--x {shorten(args.x)!r}: a spacing map's x axis is the lower tool's distance, "
+                         f"{want}=START:STOP:STEP", key="--x")
+    xk, xd, xv = parse_axis(case, args.x, "--x")
+    if "=" not in args.y:
+        raise InputError(f"--y {shorten(args.y)!r}: expected {SPACING}=START:STOP:STEP", key="--y")
+    spec = args.y.split("=", 1)[1].strip()
+    return xk, xd, xv, SPACING, "length", parse_values(spec, "length", SPACING)
 
 
 def cmd_uncertainty(args, out: Output):
