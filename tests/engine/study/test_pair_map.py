@@ -27,24 +27,27 @@ def small_map(pair_case):
 
 
 def test_each_cell_is_the_detf_of_the_pair_placed_there(pair_case, small_map):
-    """Cell (spacing 120 m, lower tool 150 m) is the DETF of the case with the lower tool (listed second:
-    oscillators.1) at 150 m and the upper at 270 m, as `study.detf` makes it (to 1e-9: the same runs in
-    another batch); the axes are named by the lower tool's key and SPACING."""
+    """Cell (spacing 60 m, lower tool 250 m) is the DETF of the case with the lower tool (listed second:
+    oscillators.1) at 250 m and the upper at 310 m, as `study.detf` makes it (to 1e-9: the same runs in
+    another batch); the axes are named by the lower tool's key and SPACING, rows are spacings."""
     m = small_map
     assert m.x_key == "oscillators.1.distance_from_bit" and m.y_key == SPACING and m.detf.shape == (3, 3)
-    cell = pair_case.with_values({"oscillators.1.distance_from_bit": 150.0, "oscillators.0.distance_from_bit": 270.0})
-    assert m.detf[1, 1] == pytest.approx(study.detf(cell).value, rel=1e-9)
+    cell = pair_case.with_values({"oscillators.1.distance_from_bit": 250.0, "oscillators.0.distance_from_bit": 310.0})
+    assert m.detf[0, 2] == pytest.approx(study.detf(cell).value, rel=1e-9)
     assert len({round(v) for v in m.detf.ravel()}) == 9  # every cell its own run
 
 
-def test_best_and_robust_cells_keep_the_lower_tool_off_the_mwd(small_map):
-    """The lower tool at 50 m is closer than the 75 m placement limit: no recommendation names it (the
-    robust cell is the grid's only inner one, 150 m × 120 m)."""
+def test_best_and_robust_cells_keep_the_lower_tool_off_the_mwd(pair_case, small_map):
+    """The lower tool at 50 m is closer than the 75 m placement limit: no recommendation names it; the robust
+    cell is the grid's only inner one, 150 m × 120 m. With mwd.placement_limit 200 m only the 250 m column is
+    allowed: both cells are in it (the robust one taken from the edge, no inner cell being allowed)."""
     m = small_map
-    assert m.best["x"] >= 75.0 and m.robust["x"] >= 75.0
-    assert m.best["detf_N"] == m.detf[:, 1:].max()
+    assert m.best["x"] >= 75.0 and m.best["detf_N"] == m.detf[:, 1:].max()
     assert (m.robust["x"], m.robust["y"]) == (150.0, 120.0)
     assert m.robust["region_min_N"] == m.detf.min()
+    far = pair_map(pair_case.with_value("mwd.placement_limit", 200.0), [50.0, 150.0, 250.0], [60.0, 120.0, 180.0])
+    assert far.best["x"] == far.robust["x"] == 250.0
+    assert far.best["detf_N"] == far.detf[:, 2].max()
 
 
 def test_spacing_lines_are_quarter_and_half_wavelengths_of_the_pipe_above(pair_case):
