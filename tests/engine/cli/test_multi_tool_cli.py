@@ -59,3 +59,23 @@ def test_overlapping_tools_are_refused_naming_the_item(tmp_path):
     assert r.returncode == 2
     assert r.stderr.strip().splitlines()[-1].startswith("detf: error: oscillators[1].distance_from_bit: 205 m "
                                                          "puts the tool inside oscillators[0]")
+
+
+def test_map_of_a_pair_over_the_lower_tools_place_and_the_spacing(tmp_path):
+    """`detf map --x oscillators.0.distance_from_bit=... --y spacing=...` (2 × 2 cells, 4 s runs): one row per
+    cell, the best and robust cells, the spacing lines (¼λ ≈ 75 m, ½λ ≈ 149 m up to 300 m of spacing at
+    15 Hz: the 5" DP's λ ≈ 299 m) and the lower tool's own quarter-wave lines; a wrong --x is refused."""
+    case = two_tool_case(tmp_path)
+    r = detf("map", case, "--x", "oscillators.0.distance_from_bit=100,200", "--y", "spacing=100m,300m")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["x"] == "oscillators.0.distance_from_bit" and out["y"] == "spacing" and out["cells"] == 4
+    assert sorted((row["oscillators.0.distance_from_bit_m"], row["spacing_m"]) for row in out["rows"]) == \
+        [(100, 100), (100, 300), (200, 100), (200, 300)]
+    lines = out["spacing_lines"]
+    assert lines["quarter_wave_m"] == pytest.approx([74.7, 224.2], abs=0.5)
+    assert lines["half_wave_m"] == pytest.approx([149.5, 299.0], abs=0.5)
+    assert out["quarter_wave"][0]["peaks_m"]
+    bad = detf("map", case, "--x", "oscillators.1.distance_from_bit=100,200", "--y", "spacing=100,300")
+    assert bad.returncode == 2 and "a spacing map's x axis is the lower tool's distance, " \
+        "oscillators.0.distance_from_bit" in bad.stderr
