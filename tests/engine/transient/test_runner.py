@@ -70,8 +70,9 @@ def test_batched_kernel_tiles_match_the_single_kernel_at_their_edges(study_case,
     n = base.n_nodes - 1
     assert (n < r) == (document_nodes == "tiny")
     rows = sorted({x for x in (0, 1, r - 2, r - 1, r, r + 1, 2 * r - 7, 3 * r, n - 1, n) if 0 <= x <= n})
-    models = [replace(base, osc_node=x, osc_pair_node=(x + 1 if x < n else x - 1) if i % 2 else -1,
-                      osc_amp=2e4 + 100 * i)
+    models = [replace(base, tool_nodes=np.array([x]),
+                      tool_pair_nodes=np.array([(x + 1 if x < n else x - 1) if i % 2 else -1]),
+                      tool_amps=np.array([2e4 + 100 * i]))
               for i, x in enumerate(rows)]
     steps = 3 * dynamics.TILE_STEPS + 5
     jobs = [Job(i, None, m, True, None, steps, True) for i, m in enumerate(models)]
