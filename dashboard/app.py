@@ -242,8 +242,7 @@ class App(pn.viewable.Viewer):
 
     def load_tab(self, index: int) -> None:
         """Put tab `index`'s view in place (once), and tell the views that redraw only on screen which one is."""
-        with batched():  # a view catching up on its tab: one message
-            self._tell_on_screen(index)
+        self._tell_on_screen(index)
         if index in self._tab_loaded or not 0 <= index < len(self._tab_slots):
             return
         self._tab_loaded.add(index)

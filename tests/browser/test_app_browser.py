@@ -197,10 +197,12 @@ def test_run_shows_results_and_exports_download(page, server_url, shots):
         page.locator(".detf-export-placement").click()
     assert dl.value.suggested_filename.endswith(".png")
     # A unit switch and back, and the study case restored: still no console error or failed request.
+    # A wait, not a timing (bench_dashboard.py measures the switch): at load 7-8 it took 4-11 s on this
+    # machine before and after the switch was batched, most of it in the browser.
     page.get_by_text("Field (ft, klbf)").click()
-    page.get_by_text("klbf with the tool").wait_for(timeout=10_000)
+    page.get_by_text("klbf with the tool").wait_for(timeout=30_000)
     page.get_by_text("SI (m, kN)").click()
-    page.get_by_text("kN with the tool").wait_for(timeout=10_000)
+    page.get_by_text("kN with the tool").wait_for(timeout=30_000)
     page.get_by_role("button", name="Back to the study case").click()
     page.get_by_text("Study case restored").wait_for(timeout=10_000)
     page.wait_for_timeout(800)
@@ -320,4 +322,25 @@ def test_design_map_and_uncertainty_band_render(page, server_url, shots):
     shots(page, "10_design_map")
     assert _colourful_fraction(heat) > 0.2  # the colour grid fills most of the pane
     assert _colourful_fraction(band) > 0.05  # the P10–P90 band fills part of the plot
+    assert page.detf_errors == []
+
+
+def test_survey_upload_shows_its_progress_and_offers_cancel(page, server_url):
+    """A survey upload says where it is (parts received, reading, then read in N s, with the bar) beside a
+    Cancel button that is live only while the upload goes on; the trajectory is the new survey's after it."""
+    open_app(page, server_url)
+    tab(page, "Trajectory")
+    status = page.locator(".detf-upload-status-survey").first
+    cancel = page.locator(".detf-cancel-upload-survey button").first
+    assert cancel.is_disabled()
+    page.locator(".detf-survey-dropper input.filepond--browser").set_input_files(str(GOOD))
+    page.get_by_text("mwd_contractor_m.csv —").wait_for(timeout=60_000)
+    shown = lambda: status.evaluate("el => (el.shadowRoot || el).innerHTML")  # noqa: E731 (text in its shadow root)
+    deadline = time.time() + 10
+    while "read in" not in shown() and time.time() < deadline:
+        page.wait_for_timeout(100)
+    text = shown()
+    assert "read in" in text, text
+    assert 'value="100"' in text and "mwd_contractor_m.csv" in text
+    assert cancel.is_disabled()
     assert page.detf_errors == []
