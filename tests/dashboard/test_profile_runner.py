@@ -19,17 +19,17 @@ def app():
     return app
 
 
-# Each test moves the bit to a depth of its own: profiles are cached process-wide (state.PROFILES), and a
-# cached one is not computed again.
+# Each test moves the bit to a depth of its own, used by no other test: profiles are cached process-wide
+# (state.PROFILES), and a cached one is not computed again.
 def test_an_edit_profile_is_computed_on_the_runner_with_progress(app):
     view, session = app.profile, app.session
     statuses = []
     view.runner.param.watch(lambda e: statuses.append(e.new), "status")
-    assert session.update({"bit_depth": 2691.0})
+    assert session.update({"bit_depth": 2687.7})
     assert session.profile_case.bit_depth == 4134.0  # not computed yet: the old profile still on screen
     (compute, apply), = app.pending
     view.background(compute, apply, blocking=True)
-    assert session.profile_case is session.case and session.profile.md[-1] == pytest.approx(2691.0)
+    assert session.profile_case is session.case and session.profile.md[-1] == pytest.approx(2687.7)
     assert "Static profile: the soft string from the bit to surface" in statuses, statuses
     assert profile_status(view.runner.status) == PROFILE_READY
     assert app.torque_drag.profile_live.pipe.data["td"] is session.profile  # the T&D tab draws it too
@@ -38,7 +38,7 @@ def test_an_edit_profile_is_computed_on_the_runner_with_progress(app):
 def test_cancel_keeps_the_previous_profile_and_compute_again_brings_the_new_one(app):
     view, session = app.profile, app.session
     before = session.profile
-    assert session.update({"bit_depth": 2692.0})
+    assert session.update({"bit_depth": 2688.3})
     (compute, apply), = app.pending
 
     presses = []
@@ -52,7 +52,7 @@ def test_cancel_keeps_the_previous_profile_and_compute_again_brings_the_new_one(
     assert view.runner.status == "Run cancelled: previous results kept." and not view.runner.running
     assert view.again_button.visible
     assert view.compute_again(blocking=True)
-    assert session.profile.md[-1] == pytest.approx(2692.0) and not view.again_button.visible
+    assert session.profile.md[-1] == pytest.approx(2688.3) and not view.again_button.visible
 
 
 def test_the_newest_edit_wins_while_an_earlier_profile_computes(app):
@@ -62,8 +62,8 @@ def test_the_newest_edit_wins_while_an_earlier_profile_computes(app):
     import time
 
     view, session = app.profile, app.session
-    assert session.update({"bit_depth": 3001.0})
-    assert session.update({"bit_depth": 2693.0})
+    assert session.update({"bit_depth": 3003.1})
+    assert session.update({"bit_depth": 2689.9})
     (c1, a1), (c2, a2) = app.pending
     first_done = []
 
@@ -79,7 +79,7 @@ def test_the_newest_edit_wins_while_an_earlier_profile_computes(app):
         return td
     view.background(slow_first, a1, blocking=True)
     assert view.runner.wait(30)  # the second, started when the first ended, in a thread of its own
-    assert session.profile.md[-1] == pytest.approx(2693.0) and session.profile_case is session.case
+    assert session.profile.md[-1] == pytest.approx(2689.9) and session.profile_case is session.case
     assert session.alert == ""
 
 
