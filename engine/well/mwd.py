@@ -10,7 +10,8 @@ main lobe of a rectangular pulse's spectrum (its first zero is at 1/w), an appro
 
 The placement limit: the tool at least `mwd.placement_limit` from the bit (default 75 m, the study's advice
 against MWD interference: Zhong et al. 2023, Sound & Vibration 57, 15-27; a typical figure, not a rule).
-When `mwd.distance_from_bit` is given a tool at or below the MWD is a warning too. All values SI (m, Hz, s).
+When `mwd.distance_from_bit` is given a tool at or below the MWD is a warning too. Every tool of the case
+(`case.oscillators`) is checked, each by its own frequency and place. All values SI (m, Hz, s).
 """
 from __future__ import annotations
 
@@ -51,29 +52,52 @@ def in_band(frequency: float, band: tuple[float, float], harmonics: int = DEFAUL
     return [n for n in range(1, harmonics + 1) if low <= n * frequency <= high]
 
 
-def mwd_warnings(case, frequency: float | None = None) -> list[str]:
-    """Sentences for a tool whose frequency (Hz; default the case's) or harmonics fall in the MWD's band, a
-    tool closer to the bit than the placement limit, and a tool at or below the MWD."""
-    if case.oscillator is None:
-        return []
+def tool_frequencies(case, flow_rate: float | None = None) -> list[float]:
+    """Each tool's pulse frequency (Hz) in `case.oscillators`' order, at the case's flow rate or at `flow_rate`
+    (m³/s): a frequency that follows the flow (from the tool's hydraulics) scales with it, a given one stays."""
     out = []
-    f = case.oscillator.frequency if frequency is None else frequency
+    for osc, tool in zip(case.oscillators, case.tools):
+        f = osc.frequency
+        derived = tool.sources.get("frequency", "").startswith("hydraulics")
+        if flow_rate is not None and derived and tool.flow_rate:
+            f *= flow_rate / tool.flow_rate
+        out.append(f)
+    return out
+
+
+def mwd_warnings(case, frequency: float | None = None, flow_rate: float | None = None) -> list[str]:
+    """Sentences, for every tool of the case, when its frequency (Hz) or harmonics fall in the MWD's band,
+    when it sits closer to the bit than the placement limit, and when it sits at or below the MWD.
+
+    Frequencies are the case's (`tool_frequencies`, at `flow_rate` m³/s when given); `frequency` (Hz) overrides
+    the lowest tool's (the one-tool form's argument). One tool is named 'the tool' / 'oscillator', several
+    by their case-file names ('oscillators[1]')."""
+    if not case.oscillators:
+        return []
+    freqs = tool_frequencies(case, flow_rate)
+    lowest = min(range(len(case.oscillators)), key=lambda i: case.oscillators[i].distance_from_bit)
+    if frequency is not None:
+        freqs[lowest] = frequency
     band = telemetry_band(case)
-    if band is not None:
-        harmonics = int(_mwd(case).get("harmonics", DEFAULT_HARMONICS))
-        hits = in_band(f, band[:2], harmonics)
+    harmonics = int(_mwd(case).get("harmonics", DEFAULT_HARMONICS))
+    limit, source = placement_limit(case)
+    at = _mwd(case).get("distance_from_bit")
+    one = len(case.oscillators) == 1
+    out = []
+    for i, (osc, f) in enumerate(zip(case.oscillators, freqs)):
+        label = case.tool_label(i)
+        hits = in_band(f, band[:2], harmonics) if band is not None else []
         if hits:
             which = ", ".join(f"{n * f:.3g} Hz" + (" (the tool's frequency)" if n == 1 else f" (harmonic {n})")
                               for n in hits)
-            out.append(f"the tool's pulses at {which} fall in the MWD's telemetry band {band[0]:g}–{band[1]:g} Hz "
+            whose = "the tool's pulses" if one else f"{label}'s pulses"
+            out.append(f"{whose} at {which} fall in the MWD's telemetry band {band[0]:g}–{band[1]:g} Hz "
                        f"({band[2]}): the MWD's signal may not decode")
-    limit, source = placement_limit(case)
-    d = case.oscillator.distance_from_bit
-    if d < limit:
-        out.append(f"oscillator.distance_from_bit {d:g} m is closer to the bit than the placement limit {limit:g} m "
-                   f"near the MWD ({source})")
-    at = _mwd(case).get("distance_from_bit")
-    if at is not None and d <= at:
-        out.append(f"oscillator.distance_from_bit {d:g} m puts the tool at or below the MWD "
-                   f"(mwd.distance_from_bit {at:g} m)")
+        d = osc.distance_from_bit
+        if d < limit:
+            out.append(f"{label}.distance_from_bit {d:g} m is closer to the bit than the placement limit {limit:g} m "
+                       f"near the MWD ({source})")
+        if at is not None and d <= at:
+            out.append(f"{label}.distance_from_bit {d:g} m puts the tool at or below the MWD "
+                       f"(mwd.distance_from_bit {at:g} m)")
     return out

@@ -1,5 +1,5 @@
 """The standpipe pressure budget: what the pump pays to circulate the mud at a flow rate, term by term, and the
-flow-rate window that keeps the tool in its range and the pump below its limits.
+flow-rate window that keeps every tool in its range and the pump below its limits.
 
     p_SPP = Δp_surface + Σ Δp_bore + Σ Δp_tool,mean + Δp_motor + Δp_bit + Σ Δp_annulus
 
@@ -251,27 +251,43 @@ def _hole_sections(case) -> tuple[list[tuple[float, float, float]], list[str]]:
     return [(0.0, shoe, case.hole.bit_diameter), (shoe, case.bit_depth, casing or case.hole.bit_diameter)], notes
 
 
-def _tool_mean_drop(case, q: float) -> tuple[float, str, bool] | None:
-    """The oscillator's mean pressure drop at flow q (Pa), its source and whether it is typical; None when the
-    case has no tool. Scaled as ρQ² from the case's flow (engine.well.hydraulics)."""
-    tool = case.tool
-    if case.oscillator is None or tool is None:
+def _tool_mean_drop(case, q: float, i: int = 0) -> tuple[float, str, bool] | None:
+    """Tool `i` of `case.oscillators`' mean pressure drop at flow q (Pa), its source and whether it is typical;
+    None when the case has no such tool. Scaled as ρQ² from the case's flow (engine.well.hydraulics)."""
+    if i >= len(case.oscillators) or i >= len(case.tools):
         return None
+    osc, tool = case.oscillators[i], case.tools[i]
     q0 = case.mud.flow_rate
     if tool.mean_pressure_drop is not None:
         if q0 <= 0.0:
-            mean = case.with_value("mud.flow_rate", q).tool.mean_pressure_drop if q > 0 else 0.0
+            mean = case.with_value("mud.flow_rate", q).tools[i].mean_pressure_drop if q > 0 else 0.0
         else:
             mean = tool.mean_pressure_drop * (q / q0) ** 2
         return mean, tool.sources.get("mean_pressure_drop", "engine.well.hydraulics"), "assumed" in \
             tool.sources.get("mean_pressure_drop", "")
     # No hydraulics: F = ½ Δp A_po and Δp_mean = ½ Δp give Δp_mean = F/A_po, with the pump-open area of the
     # catalogue tool nearest in OD (typical), scaled as ρQ² from the case's flow.
-    near = min(_catalogue_si(), key=lambda r: abs(r["od"] - case.oscillator.od))
+    near = min(_catalogue_si(), key=lambda r: abs(r["od"] - osc.od))
     area = near["hydraulics"]["pump_open_area"]
-    mean = case.oscillator.force_amplitude / area * ((q / q0) ** 2 if q0 > 0 else 1.0)
+    mean = osc.force_amplitude / area * ((q / q0) ** 2 if q0 > 0 else 1.0)
     return mean, (f"typical: F/A_po with the force at mud.flow_rate and the pump-open area of the catalogue's "
                   f"{near['name']} ({area:g} m², typical)"), True
+
+
+def tool_term_label(case, i: int) -> str:
+    """The budget's label of tool `i`: 'oscillator (mean drop)' for one tool, else 'oscillators[i] at D m
+    (mean drop)' (the case file's name and its distance from the bit, m)."""
+    if len(case.oscillators) == 1:
+        return "oscillator (mean drop)"
+    return f"{case.tool_label(i)} at {case.oscillators[i].distance_from_bit:g} m (mean drop)"
+
+
+def tools_flow_range(case) -> tuple[float | None, float | None]:
+    """The flow rates (m³/s) inside every tool's range: the highest minimum and the lowest maximum over the
+    tools whose data give them (None: no tool bounds that end)."""
+    lows = [t.flow_range[0] for t in case.tools if t.flow_range and t.flow_range[0] is not None]
+    highs = [t.flow_range[1] for t in case.tools if t.flow_range and t.flow_range[1] is not None]
+    return (max(lows) if lows else None), (min(highs) if highs else None)
 
 
 @functools.lru_cache(maxsize=1)
@@ -321,8 +337,8 @@ def budget(case, flow_rate: float | None = None) -> Budget:
                       f"typical: {length / FT:.0f} ft of {d_surf / IN:.3f} in pipe (B86 ch. 4; G11 Table 2.2)"
                       + ("; rig.surface_case not given: combination 3" if typical_surface else ""), True))
     segments = lay_out(case.string, case.bit_depth)
-    if case.oscillator is not None:
-        segments = insert_oscillator(segments, case.oscillator)
+    for osc in case.oscillators:  # every tool takes its place in the string (bore and annulus)
+        segments = insert_oscillator(segments, osc)
     holes, hole_notes = _hole_sections(case)
     notes += hole_notes
     for seg in reversed(segments):  # the mud's path: down the bore from the surface
@@ -333,9 +349,10 @@ def budget(case, flow_rate: float | None = None) -> Budget:
         terms.append(Term("bore", f"{seg.component.name} bore ({seg.component.id * 1000:.1f} mm)",
                           flow.gradient * seg.length, seg.length, flow.regime, flow.velocity,
                           "Bingham pipe flow (B86 ch. 4)"))
-    tool = _tool_mean_drop(case, q)
-    if tool is not None:
-        terms.append(Term("tool", "oscillator (mean drop)", tool[0], source=tool[1], typical=tool[2]))
+    for i in range(len(case.oscillators)):  # each tool's mean drop a term of its own, in the case's order
+        tool = _tool_mean_drop(case, q, i)
+        if tool is not None:
+            terms.append(Term("tool", tool_term_label(case, i), tool[0], source=tool[1], typical=tool[2]))
     motor = _motor(case, q, rho)
     if motor is not None:
         terms.append(motor)
@@ -382,13 +399,12 @@ def limit_warnings(b: Budget) -> list[str]:
 
 
 def flow_window(case) -> dict:
-    """The flow rates (m³/s) that keep the tool in its flow range and the pump within its limits.
+    """The flow rates (m³/s) that keep every tool in its flow range and the pump within its limits.
 
-    Returns tool_min / tool_max (the tool's range, None when not known), pump_max (the flow at which the
+    Returns tool_min / tool_max (the range every tool accepts, `tools_flow_range`; None when not known), pump_max (the flow at which the
     standpipe pressure reaches rig.max_pump_pressure, None without a limit), rig_max (rig.max_flow_rate),
     low / high (the window; high < low means there is none) and `limits` (what sets each end)."""
-    tool = case.tool
-    lo_tool, hi_tool = (tool.flow_range if tool is not None and tool.flow_range else (None, None))
+    lo_tool, hi_tool = tools_flow_range(case)
     first = budget(case)
     pump_max = None
     if first.max_pump_pressure is not None:
@@ -401,13 +417,16 @@ def flow_window(case) -> dict:
                 mid = 0.5 * (lo + hi)
                 lo, hi = (mid, hi) if budget(case, mid).total <= p_max else (lo, mid)
             pump_max = lo
-    highs = [(v, name) for v, name in ((hi_tool, "the tool's maximum flow"), (pump_max, "rig.max_pump_pressure"),
+    several = len(case.oscillators) > 1
+    tool_max_name = "the lowest of the tools' maximum flows" if several else "the tool's maximum flow"
+    tool_min_name = "the highest of the tools' minimum flows" if several else "the tool's minimum flow"
+    highs = [(v, name) for v, name in ((hi_tool, tool_max_name), (pump_max, "rig.max_pump_pressure"),
                                        (first.max_flow_rate, "rig.max_flow_rate")) if v is not None]
     low = lo_tool if lo_tool is not None else 0.0
     high, high_by = min(highs) if highs else (None, None)
     return {"tool_min": lo_tool, "tool_max": hi_tool, "pump_max": pump_max, "rig_max": first.max_flow_rate,
             "low": low, "high": high,
-            "limits": {"low": "the tool's minimum flow" if lo_tool is not None else None, "high": high_by}}
+            "limits": {"low": tool_min_name if lo_tool is not None else None, "high": high_by}}
 
 
 def window_warnings(window: dict) -> list[str]:
