@@ -231,6 +231,8 @@ def main():
 
             # A 150-station survey upload, twice (a new well each time: the second is another file name).
             tab(page, "Trajectory")
+            page.get_by_text("stations").first.wait_for(timeout=60_000)
+            page.wait_for_timeout(2000)  # the tab drawn (its first visit), so the upload is timed alone
             ups = []
             for name in ("well_150.csv", "well_150b.csv"):
                 path = tmp / name
