@@ -13,16 +13,54 @@ from dashboard.plots.style import (ACCENT, DIP, PEAK, TOOL, frame_options, line_
 from dashboard.state import QUANTITIES
 
 PLACEMENT = "oscillator.distance_from_bit"  # the placement: the quarter-wave lines and the MWD zone go along it
+SPACING = "spacing"  # a pair map's second axis (engine.study.designmap.SPACING): lower tool's bottom to the upper's
+
+
+def axis_quantity(key: str) -> tuple[str, str]:
+    """(label, dimension) of a map axis: a case key's from QUANTITIES, and a pair map's own axes (the lower
+    tool's distance 'oscillators.<i>.distance_from_bit', the spacing to the upper tool)."""
+    if key == SPACING:
+        return "Spacing to the upper tool", "length"
+    if key.startswith("oscillators.") and key.endswith(".distance_from_bit"):
+        return "Lower tool distance from bit", "length"
+    text, dim, _ = QUANTITIES[key]
+    return text, dim
 
 
 def _dim(key, system):
-    text, dim, _ = QUANTITIES[key]
+    text, dim = axis_quantity(key)
     return hv.Dimension(key.replace(".", "_"), label=text, unit=U.label(dim, system) or None), U.factor(dim, system)
+
+
+def _pair_lines(dmap, xd, yd, fx, fy, backend) -> list:
+    """A pair map's lines inside the grid: the lower tool's own ¼λ peaks / ½λ dips as vertical lines (along
+    its distance), and the ¼λ / ½λ spacings (`dmap.spacing`, at the robust cell's lower tool) as horizontal
+    lines, each family labelled once."""
+    out = []
+    xlo, xhi = dmap.x.min() - _half_step(dmap.x), dmap.x.max() + _half_step(dmap.x)
+    ylo, yhi = dmap.y.min() - _half_step(dmap.y), dmap.y.max() + _half_step(dmap.y)
+    families = []
+    if dmap.lines:
+        r = dmap.lines[0]
+        families += [("x", r["peaks_m"], "lower tool ¼λ peaks", "black", "dashed"),
+                     ("x", r["dips_m"], "lower tool ½λ dips", DIP, "dotted")]
+    if dmap.spacing:
+        families += [("y", dmap.spacing["quarter_m"], "¼λ spacings", PEAK, "dashed"),
+                     ("y", dmap.spacing["half_m"], "½λ spacings", ACCENT, "dotted")]
+    for axis, values, label, color, dash in families:
+        inside = [v for v in values if (xlo <= v <= xhi if axis == "x" else ylo <= v <= yhi)]
+        for n, v in enumerate(inside):
+            pts = ([(v * fx, ylo * fy), (v * fx, yhi * fy)] if axis == "x"
+                   else [(xlo * fx, v * fy), (xhi * fx, v * fy)])
+            curve = hv.Curve(pts, xd, yd, **({"label": label} if n == 0 else {}))
+            out.append(curve.opts(**line_options(backend, color, dash, 2)))
+    return out
 
 
 def heat_map(dmap, system="si", backend="bokeh", framewise=True):
     """DETF on the grid (colour), with the ¼λ peak and ½λ dip lines of each row joined into curves (λ = c/f of
-    that row), the best cell (star) and the best robust region (box)."""
+    that row), the best cell (star) and the best robust region (box). A pair map (y: the spacing) draws the
+    lower tool's ¼λ/½λ placement lines and the ¼λ/½λ spacing lines instead (`_pair_lines`)."""
     fu = U.label("force", system)
     if dmap is None:
         return placeholder("Press Run map", backend, "x", "y", "DETF design map")
@@ -32,7 +70,9 @@ def heat_map(dmap, system="si", backend="bokeh", framewise=True):
     x, y, z = dmap.x * fx, dmap.y * fy, dmap.detf * U.factor("force", system)
     parts = [hv.QuadMesh((x, y, z), [xd, yd], zd).opts(**options(
         backend, dict(cmap="viridis", colorbar=True), bokeh=dict(tools=["hover"]), mpl=dict()))]
-    if dmap.lines:
+    if dmap.y_key == SPACING:
+        parts += _pair_lines(dmap, xd, yd, fx, fy, backend)
+    elif dmap.lines:
         on_x = dmap.x_key == PLACEMENT
         fl = U.factor("length", system)
         for name, color, dash in (("peaks_m", PEAK, "dashed"), ("dips_m", DIP, "dotted")):

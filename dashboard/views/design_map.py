@@ -15,7 +15,7 @@ import param
 from dashboard import exports
 from dashboard import units as U
 from dashboard.common import ExportBar, Live, Text
-from dashboard.plots.design_map import PLACEMENT, band, heat_map
+from dashboard.plots.design_map import PLACEMENT, SPACING, axis_quantity, band, heat_map
 from dashboard.runs.jobs import Job
 from dashboard.runs.runner import Runner
 from dashboard.state import QUANTITIES, SWEEPABLE
@@ -30,13 +30,32 @@ DEFAULT_VARY = "hole.friction_open=0.25:0.40; oscillator.linear_mass=100:200; dr
 def map_frame(dmap, system) -> pd.DataFrame:
     """The map's data in display units, one row per cell."""
     f = dmap.frame()
-    _, xdim, _ = QUANTITIES[dmap.x_key]
-    _, ydim, _ = QUANTITIES[dmap.y_key]
+    xlabel, xdim = axis_quantity(dmap.x_key)
+    ylabel, ydim = axis_quantity(dmap.y_key)
     ff = U.factor("force", system)
-    return pd.DataFrame({U.with_unit(QUANTITIES[dmap.x_key][0], xdim, system): f["x"] * U.factor(xdim, system),
-                         U.with_unit(QUANTITIES[dmap.y_key][0], ydim, system): f["y"] * U.factor(ydim, system),
+    return pd.DataFrame({U.with_unit(xlabel, xdim, system): f["x"] * U.factor(xdim, system),
+                         U.with_unit(ylabel, ydim, system): f["y"] * U.factor(ydim, system),
                          U.with_unit("DETF", "force", system): f["detf_N"] * ff,
                          U.with_unit("DETF s.e.", "force", system): f["detf_err_N"] * ff})
+
+
+def pair_case(case):
+    """The case with two tools for a pair map: its own two when it has two, else its tool and the same tool
+    again just above it (pair_map moves both in each cell, so only the tools' settings matter here)."""
+    import copy
+
+    from engine.case import parse_case
+
+    if len(case.oscillators) == 2:
+        return case
+    if len(case.oscillators) != 1:
+        raise InputError(f"pair map: needs a case with one tool (repeated) or two, this one has "
+                         f"{len(case.oscillators)}", key="oscillators")
+    doc = copy.deepcopy(case.document)
+    tool = doc.pop("oscillator", None) or doc.pop("oscillators")[0]
+    upper = dict(tool, distance_from_bit=case.oscillator.distance_from_bit + case.oscillator.length)
+    doc["oscillators"] = [dict(tool), upper]
+    return parse_case(doc)
 
 
 def band_frame(unc, system) -> pd.DataFrame:
@@ -125,6 +144,12 @@ class MapView(pn.viewable.Viewer):
                                                   "allowed; bare numbers SI), each uniform on its range.")
     samples = param.Integer(default=16, bounds=(2, 512), doc="Latin-hypercube samples (each a placement sweep).")
     seed = param.Integer(default=1, bounds=(0, 2**31 - 1), doc="Random seed: the same seed repeats the sample.")
+    pair = param.Boolean(default=False, label="Map a pair of tools (the tool repeated)",
+                         doc="Map two tools: the lower tool's distance (the placement range) × the spacing to a "
+                             "second, identical tool (bottom to bottom), as `detf map --y spacing=...`.")
+    spacing_start = param.Number(default=25.0, label="Spacing from", doc="Shortest spacing, display units.")
+    spacing_stop = param.Number(default=300.0, label="Spacing to", doc="Longest spacing, display units.")
+    spacing_count = param.Integer(default=6, bounds=(2, 40), label="Points", doc="Number of spacings.")
 
     def __init__(self, session, **params):
         super().__init__(**params)
@@ -154,6 +179,8 @@ class MapView(pn.viewable.Viewer):
         self.cancel_button.on_click(lambda e: self.runner.cancel())
         self.results.param.watch(self._refresh, ["design_map", "uncertainty"])
         session.param.watch(self._refresh, ["units"])
+        session.param.watch(self._spacing_units, ["units"])
+        self._spacing_units(None)
         self.offer(clusters_offered(), canonical_or_none(os.environ.get("DETF_SCHEDULER", "")))
 
     def offer(self, clusters: dict, default: str | None = None) -> None:
@@ -198,15 +225,41 @@ class MapView(pn.viewable.Viewer):
 
         return self.runner.start([Job(label, result_name, job, n_runs, before=connect)], blocking=blocking)
 
+    def _spacing_units(self, event) -> None:
+        """The spacing boxes follow the display units (their labels, and their values on a switch)."""
+        system = self.session.units
+        if event is not None:
+            conv = lambda v: float(U.fmt_number(U.to_display(U.from_display(v, "length", event.old), "length",  # noqa: E731
+                                                             system), decimals=U.decimals("length", system)))
+            self.param.update(spacing_start=conv(self.spacing_start), spacing_stop=conv(self.spacing_stop))
+        self.param.spacing_start.label = U.with_unit("Spacing from", "length", system)
+        self.param.spacing_stop.label = U.with_unit("Spacing to", "length", system)
+
+    def spacings(self) -> list[float]:
+        """The pair map's spacings (m, SI), evenly from the 'Spacing from' box to 'Spacing to'."""
+        import numpy as np
+
+        system = self.session.units
+        lo, hi = (float(U.from_display(v, "length", system)) for v in (self.spacing_start, self.spacing_stop))
+        if not 0 < lo < hi:
+            raise ValueError("the spacings must be above zero, 'Spacing from' below 'Spacing to'")
+        return [float(v) for v in np.linspace(lo, hi, self.spacing_count)]
+
     def run_map(self, blocking: bool = False) -> bool:
-        from engine.study.designmap import design_map
+        from engine.study.designmap import design_map, pair_map
 
         try:
-            xs, ys = self.x_settings.spec(), self.y_settings.spec()
-        except ValueError as exc:
+            xs = self.x_settings.spec()
+            ys = {"key": SPACING, "values": self.spacings()} if self.pair else self.y_settings.spec()
+            case = pair_case(self.session.case) if self.pair else self.session.case
+        except (ValueError, InputError) as exc:
             self.session.notify("danger", f"Map not run: {exc}")
             return False
-        case = self.session.case
+        if self.pair:  # the engine's pair map, off the loop as every map (the runner's job)
+            return self._start("Design map (pair)", "design_map",
+                               lambda ex, progress, cancel: pair_map(case, xs["values"], ys["values"], executor=ex,
+                                                                     progress=progress, cancel=cancel),
+                               len(xs["values"]) * len(ys["values"]) + 1, blocking)
         return self._start("Design map", "design_map",
                            lambda ex, progress, cancel: design_map(case, PLACEMENT, xs["values"], ys["key"],
                                                                    ys["values"], executor=ex, progress=progress,
@@ -244,7 +297,7 @@ class MapView(pn.viewable.Viewer):
         system, lines = self.session.units, []
         m, u = self.results.design_map, self.results.uncertainty
         if m is not None:
-            xd, yd = QUANTITIES[m.x_key], QUANTITIES[m.y_key]
+            xd, yd = axis_quantity(m.x_key), axis_quantity(m.y_key)
 
             def at(c):
                 return f"{U.shown(c['x'], xd[1], system)}, {yd[0].lower()} {U.shown(c['y'], yd[1], system)}"
@@ -253,6 +306,15 @@ class MapView(pn.viewable.Viewer):
                          f"{U.shown(m.robust['region_min_N'], 'force', system)} one grid step either way on both "
                          "axes (cells on the grid's edge are passed over while there are cells inside: their "
                          "neighbourhood is cut off on one side).")
+            if m.spacing:
+                sp = m.spacing
+
+                def ls(v):
+                    return ", ".join(U.shown(d, "length", system) for d in v) or "none in the grid"
+                lines.append(f"**Pair.** Two identical tools; at the robust cell's lower tool "
+                             f"({U.shown(sp['lower_m'], 'length', system)}) the ¼λ spacings (odd quarter waves, "
+                             f"{sp['frequency_hz']:g} Hz) are {ls(sp['quarter_m'])} and the ½λ spacings "
+                             f"{ls(sp['half_m'])}.")
         if u is not None and u.recommendation:
             rec = u.recommendation
             head, text = recommendation(rec, system)
@@ -298,8 +360,16 @@ class MapView(pn.viewable.Viewer):
             pn.pane.Markdown("#### Placement (both studies)", margin=(0, 10)),
             pn.Row(num(x.param.start), num(x.param.stop), count(x.param.count)),
             pn.pane.Markdown("#### Design map: second axis", margin=(0, 10)),
-            pn.widgets.Select.from_param(y.param.key, label="Parameter"),
+            pn.widgets.Checkbox.from_param(self.param.pair, css_classes=["detf-map-pair"]),
+            pn.widgets.Select.from_param(y.param.key, label="Parameter", disabled=self.param.pair),
             pn.Row(num(y.param.start), num(y.param.stop), count(y.param.count)),
+            pn.Row(pn.widgets.FloatInput.from_param(self.param.spacing_start, width=110,
+                                                    css_classes=["detf-map-spacing-start"]),
+                   pn.widgets.FloatInput.from_param(self.param.spacing_stop, width=110,
+                                                    css_classes=["detf-map-spacing-stop"]),
+                   pn.widgets.IntInput.from_param(self.param.spacing_count, width=80,
+                                                  css_classes=["detf-map-spacing-count"]),
+                   visible=self.param.pair),
             self.map_button,
             pn.pane.Markdown("#### Uncertainty", margin=(0, 10)),
             pn.widgets.TextAreaInput.from_param(self.param.vary, label="Uncertain inputs (KEY=LOW:HIGH; …)",

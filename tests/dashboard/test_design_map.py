@@ -148,3 +148,45 @@ def test_runs_go_to_a_dask_cluster_and_give_the_same_map(app):
         client.close()
         cluster.close()
         m.offer(configured({}))
+
+
+def test_a_pair_map_runs_through_the_view_from_the_engines_pair_map():
+    """'Map a pair of tools' on the study case (one tool, repeated): the tab runs designmap.pair_map off the
+    loop (the runner's job) on the lower tool's distance × the spacing; its cells, spacing lines, lower-tool
+    lines and best / robust cells are those of pair_map called directly on the same two-tool case; the heat
+    map draws each ¼λ / ½λ spacing inside the grid as a horizontal line, and the summary names them."""
+    from engine.study.designmap import pair_map
+    from dashboard import units as U
+    from dashboard.views.design_map import pair_case
+
+    a = App()
+    assert a.session.update(QUICK), a.session.alert
+    m = a.design
+    m.x_settings.param.update(start=150.0, stop=250.0, count=3)
+    m.param.update(pair=True, spacing_start=50.0, spacing_stop=250.0, spacing_count=3)
+    assert m.run_map(blocking=True) and m.runner.status.startswith("Done"), m.runner.status
+    dm = m.results.design_map
+    case = pair_case(a.session.case)
+    assert [o.distance_from_bit for o in case.oscillators] == [201.0, 209.0]  # the tool, and again above it
+    ref = pair_map(case, [150.0, 200.0, 250.0], [50.0, 150.0, 250.0])
+    assert dm.x_key == "oscillators.0.distance_from_bit" and dm.y_key == "spacing"
+    assert list(dm.x) == [150.0, 200.0, 250.0] and list(dm.y) == [50.0, 150.0, 250.0]
+    assert np.allclose(dm.detf, ref.detf, rtol=1e-9, atol=1e-6)
+    assert dm.best == pytest.approx(ref.best) and dm.robust["x"] == ref.robust["x"]
+    assert dm.robust["y"] == ref.robust["y"] and dm.robust["region_min_N"] == pytest.approx(ref.robust["region_min_N"])
+    assert dm.spacing["quarter_m"] == pytest.approx(ref.spacing["quarter_m"])
+    assert dm.spacing["half_m"] == pytest.approx(ref.spacing["half_m"])
+    assert dm.lines[0]["peaks_m"] == pytest.approx(ref.lines[0]["peaks_m"])
+    fig = heat_map(dm, "si")
+    flat = [el for el in fig if isinstance(el, hv.Curve)
+            and len(set(el.dimension_values(1))) == 1]  # horizontal: a spacing line
+    inside = [v for v in dm.spacing["quarter_m"] + dm.spacing["half_m"] if 0.0 <= v <= 300.0]
+    assert sorted(el.dimension_values(1)[0] for el in flat) == pytest.approx(sorted(inside))
+    upright = [el for el in fig if isinstance(el, hv.Curve) and len(set(el.dimension_values(0))) == 1]
+    along = [v for v in dm.lines[0]["peaks_m"] + dm.lines[0]["dips_m"] if 100.0 <= v <= 300.0]
+    assert sorted(el.dimension_values(0)[0] for el in upright) == pytest.approx(sorted(along))
+    hv.render(fig, backend="bokeh")
+    text = m.summary.object
+    assert "Best cell:" in text and "spacing to the upper tool" in text
+    assert all(U.shown(v, "length", "si") in text for v in dm.spacing["quarter_m"])
+    assert map_frame(dm, "si").shape == (9, 4)
