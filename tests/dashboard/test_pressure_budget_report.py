@@ -126,3 +126,20 @@ def test_the_oscillator_and_operation_tab_exports_the_budget(app):
     text = bar._bytes().getvalue().decode()
     assert text.splitlines()[0].startswith("part,term,pressure drop (psi)") and "\nTotal," in text
     assert bar.download.filename.startswith("detf_pressure_") and bar.download.filename.endswith(".csv")
+
+
+def test_the_two_tool_study_case_has_a_row_and_a_warning_per_tool():
+    """data/cases/study_two_tools.json (the study's tool twice): the report's table has Tool 1 and Tool 2, each
+    the one-tool case's drop; the CSV two tool rows; an MWD band at the tools' 15 Hz warns once per tool."""
+    from conftest import REPO, STUDY_CASE
+    from engine.case import load_case
+
+    one = load_case(STUDY_CASE)
+    two = load_case(REPO / "data" / "cases" / "study_two_tools.json")
+    single = [p for _, kind, p, _ in budget.parts(engine_budget(one)) if kind == "tool"]
+    rows = [(name, p) for name, kind, p, _ in budget.parts(engine_budget(two)) if kind == "tool"]
+    assert [name for name, _ in rows] == ["Tool 1 (mean drop)", "Tool 2 (mean drop)"]
+    assert [p for _, p in rows] == pytest.approx(single * 2, rel=1e-12)
+    assert (budget.frame(two, "si")["part"] == "Tool (mean drop)").sum() == 2
+    banded = two.with_value("mwd.pulse_frequency_band", [14, 16])
+    assert len([w for w in budget.warnings(banded) if "telemetry band" in w]) == 2
