@@ -20,7 +20,7 @@ from dashboard.common import Live, Text, ViewExportBar
 from dashboard.plots.td import BroomFigure, broomstick_plot, buckling_profile
 from dashboard.runs.jobs import Job, stoppable
 from dashboard.runs.runner import Runner, TabOutbox
-from dashboard.text import plain
+from dashboard.text import plain, quote
 from engine.errors import InputError
 
 TD_PLOTS = {"buckling": "Buckling profile", "broomstick": "Broomstick chart"}
@@ -79,6 +79,9 @@ class TorqueDragView(pn.viewable.Viewer):
         self.upload = pn.widgets.FileInput(accept=".csv,.tsv,.txt,.xlsx", sizing_mode="stretch_width",
                                            css_classes=["detf-td-upload"])
         self.upload.param.watch(self._on_upload, "value")
+        # The read's progress and Cancel (a Cancel keeps the previous points; the read's late answer is ignored).
+        self.upload_task = uploads.UploadTask("Hookloads", on_cancel=self._upload_cancelled)
+        self._quiet_cancel = False
         self.draw_button = pn.widgets.Button(label="Draw broomstick", color="primary")
         self.draw_button.on_click(lambda e: self.draw())
         self.fit_button = pn.widgets.Button(label="Fit friction", color="primary")
@@ -193,15 +196,24 @@ class TorqueDragView(pn.viewable.Viewer):
         self.step = min(hi, max(lo, si))
 
     def _on_upload(self, event):
-        from engine.readers.hookloads import read_measured
-
         if not event.new:
             return
-        data, filename = event.new, self.upload.filename or "hookloads.csv"
-        # Read in a worker thread (with a time limit), the result applied on the session's event loop: parsing a
-        # large file on the loop froze every user's page.
-        uploads.off_loop(lambda: read_measured(data, filename),
-                         lambda measured: self._measured_read(filename, measured), self._measured_refused)
+        self.read_upload(self.upload.filename or "hookloads.csv", event.new)
+
+    def read_upload(self, filename: str, data: bytes, blocking: bool | None = None) -> None:
+        """Read an uploaded hookload file in a worker thread (with a time limit: parsing a large file on the
+        loop froze every user's page), shown by `upload_task` with Cancel; the points are applied on the event
+        loop unless cancelled meanwhile. `blocking`: as `uploads.off_loop`."""
+        from engine.readers.hookloads import read_measured
+
+        self.upload_task.read(filename, lambda: read_measured(data, filename),
+                              lambda measured: self._measured_read(filename, measured), self._measured_refused,
+                              blocking=blocking)
+
+    def _upload_cancelled(self, name: str) -> None:
+        self.upload.param.update(value=None, filename=None)
+        if not self._quiet_cancel:
+            self.session.notify("warning", f"Hookloads {quote(name, 80)!r}: upload cancelled, previous points kept.")
 
     def _measured_read(self, filename: str, measured) -> None:
         self.measured, self.fit, self.fitted = measured, None, None
@@ -383,6 +395,12 @@ class TorqueDragView(pn.viewable.Viewer):
         self.use_button.disabled = True
         self.fit_text.object = ("Upload measured hookloads (CSV/XLSX: bit depth, hookload, mode; units in the header), "
                                 "then **Fit**.")
+        if self.upload_task.running:  # a file of the old well still being read: its points are not this well's
+            self._quiet_cancel = True
+            try:
+                self.upload_task.cancel()
+            finally:
+                self._quiet_cancel = False
         self.upload.param.update(value=None, filename=None)
         self.upload.clear()
         self._redraw()
@@ -428,7 +446,8 @@ class TorqueDragView(pn.viewable.Viewer):
             pn.pane.Markdown("#### Lock-up limits (sliding in)", margin=(0, 10)), self.limits_button,
             pn.layout.Divider(),
             pn.pane.Markdown("#### Calibrate friction from measured hookloads", margin=(0, 10)),
-            self.upload, pn.widgets.RadioButtonGroup.from_param(self.param.fit_what, name="Fit"),
+            self.upload, self.upload_task.panel(margin=(0, 0, 4, 0)),
+            pn.widgets.RadioButtonGroup.from_param(self.param.fit_what, name="Fit"),
             pn.Row(self.fit_button, self.use_button), self.fit_text,
             pn.layout.Divider(),
             pn.Row(self.cancel_button),
