@@ -134,10 +134,12 @@ def test_out_of_range_and_units_in_number_boxes(page, server_url, shots):
     assert page.detf_errors == []
 
 
-def round_trip(page, value=2):
+def round_trip(page, value=2, switch_tab=True):
     """Seconds for a server round trip: type an out-of-range friction and wait for the server's refusal.
-    (The tabs are prebuilt, so only an answer computed by the server proves the websocket is alive.)"""
-    tab(page, "Oscillator & operation")
+    (The tabs are prebuilt, so only an answer computed by the server proves the websocket is alive.)
+    `switch_tab=False`: the page is already on the Oscillator & operation tab (a ping repeated at 4 Hz)."""
+    if switch_tab:
+        tab(page, "Oscillator & operation")
     box = page.locator(".detf-friction-open input").first
     box.fill(str(value))
     t0 = time.perf_counter()

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from browser.test_app_browser import open_app, tab
+from browser.test_app_browser import open_app, round_trip, tab
 
 pytestmark = pytest.mark.browser
 
@@ -89,10 +89,7 @@ def test_large_broomstick_and_200_depth_fit_leave_another_session_responsive(bro
     import os
 
     a, b = (open_app(browser.new_context().new_page(), server_url) for _ in range(2))
-    tab(b, "Oscillator & operation")
-    ping(b, 2.5)  # warm: the first round trip builds the alert
-    idle_times = [ping(b, round(3 + k / 100, 3)) for k in range(10)]
-    idle, idle_max = float(np.median(idle_times)), max(idle_times)
+    idle, idle_max, idle_times = idle_pings(b)
     tab(a, "Torque & drag")
     type_box(a, "detf-td-frictions", ", ".join(f"{f:.2f}" for f in np.linspace(0.1, 0.5, 21)))
     a.get_by_role("button", name="Draw broomstick").click()
@@ -148,15 +145,17 @@ def test_broomstick_beyond_the_limit_is_refused_by_name_and_cancel_stops_one(pag
 
 
 def ping(page, value) -> float:
-    """One round trip of a session kept on the Oscillator & operation tab (no tab click: a ping every 0.25 s):
-    type an out-of-range friction, wait for the server's refusal naming it."""
-    box = page.locator(".detf-friction-open input").first
-    box.fill(str(value))
-    t0 = time.perf_counter()
-    box.press("Enter")
-    page.get_by_text(f"Friction, open hole: {float(value)} is above the allowed maximum 1 (SI)").first.wait_for(
-        timeout=30_000)
-    return time.perf_counter() - t0
+    """One round trip of a session kept on the Oscillator & operation tab (no tab click: a ping every 0.25 s)."""
+    return round_trip(page, value, switch_tab=False)
+
+
+def idle_pings(b):
+    """b's idle round trips on the Oscillator & operation tab, after a first one that builds the alert:
+    (median, max, all), in s."""
+    tab(b, "Oscillator & operation")
+    ping(b, 2.5)
+    times = [ping(b, round(3 + k / 100, 3)) for k in range(10)]
+    return float(np.median(times)), max(times), times
 
 
 def pings_until(b, done, start_value, after_s=2.0, period=0.25, timeout_s=60.0):
@@ -182,10 +181,7 @@ def test_a_refused_power_tower_in_a_length_box_leaves_another_session_pinging_at
     import os
 
     a, b = (open_app(browser.new_context().new_page(), server_url) for _ in range(2))
-    tab(b, "Oscillator & operation")
-    ping(b, 2.5)  # warm: the first round trip builds the alert
-    idle_times = [ping(b, round(3 + k / 100, 3)) for k in range(10)]
-    idle, idle_max = float(np.median(idle_times)), max(idle_times)
+    idle, idle_max, idle_times = idle_pings(b)
     tab(a, "Trajectory")
     box = a.locator(".detf-bit-depth input").first
     box.wait_for(timeout=30_000)

@@ -2,13 +2,12 @@
 keeps the previous points, and a new well drops a read still going on for the old one."""
 from __future__ import annotations
 
-import threading
 import time
-from types import SimpleNamespace
 
 import pytest
 
 from dashboard.app import App
+from support.held import hold
 from engine.readers import hookloads
 
 # A small hookload file as a rig exports it (bit depth, hookload, mode; units in the header).
@@ -18,18 +17,7 @@ HOOKLOADS = "Bit depth (m),Hookload (kN),Mode\n3000,820,pickup\n3000,610,slackof
 @pytest.fixture
 def slow_reader(monkeypatch):
     """read_measured held until the test releases it (a large file's read, in its worker thread)."""
-    gate, started, finished = threading.Event(), threading.Event(), threading.Event()
-    real = hookloads.read_measured
-
-    def slow(*args, **kwargs):
-        started.set()
-        gate.wait(20)
-        try:
-            return real(*args, **kwargs)
-        finally:
-            finished.set()
-    monkeypatch.setattr(hookloads, "read_measured", slow)
-    return SimpleNamespace(gate=gate, started=started, finished=finished)
+    return hold(monkeypatch, hookloads, "read_measured")
 
 
 def _settle(done, limit=10.0):

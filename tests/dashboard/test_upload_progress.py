@@ -10,9 +10,9 @@ from types import SimpleNamespace
 
 import pytest
 
-from dashboard import uploads
 from dashboard.app import App
 from dashboard.views import trajectory as trajectory_view
+from support.held import hold
 
 SURVEY = Path(__file__).resolve().parents[2] / "data" / "surveys" / "study_reconstructed.csv"
 
@@ -36,18 +36,7 @@ def _wait(test, limit=20.0):
 @pytest.fixture
 def slow_reader(monkeypatch):
     """read_survey held until the test releases it (a large file's read, in its worker thread)."""
-    gate, started, finished = threading.Event(), threading.Event(), threading.Event()
-    real = trajectory_view.read_survey
-
-    def slow(*args, **kwargs):
-        started.set()
-        gate.wait(20)
-        try:
-            return real(*args, **kwargs)
-        finally:
-            finished.set()
-    monkeypatch.setattr(trajectory_view, "read_survey", slow)
-    return SimpleNamespace(gate=gate, started=started, finished=finished)
+    return hold(monkeypatch, trajectory_view, "read_survey")
 
 
 def test_a_survey_read_shows_progress_and_cancel_keeps_the_previous_trajectory(slow_reader):
