@@ -175,3 +175,48 @@ def test_two_identical_tools_at_one_place_act_as_one_of_twice_the_force(study_ca
         g.advance(0, n)
         np.testing.assert_allclose(g.out[0][1], w1, rtol=1e-9)
         np.testing.assert_allclose(g.out[0][0], w1, rtol=1e-12)
+
+
+def test_energy_gained_is_the_work_of_both_tools():
+    """Rung 3 with two tools: a frictionless, undamped bar (1000 m, fixed bit) with a pulser at 500 m
+    (10 Hz) and a pump-open pair at 200 m (7 Hz, 60° phase). For leapfrog the discrete energy
+    E^n = ½ Σ m v^{n−½} v^{n+½} + ½ Σ k Δu^n² − Σ load u^n changes each step by exactly the work of the
+    tool forces, ½ (u^{n+1} − u^n)·(f^n + f^{n+1}) (f: each tool's force on its node, minus it on its pair
+    node; the fixed bit does no work). Over 4000 steps the books close to 1e-9 of the work done: a kernel
+    that dropped a tool, its phase or its pair would miss by the work that tool did."""
+    from conftest import straight_well_document
+    doc = straight_well_document(damping=0.0)
+    first = doc.pop("oscillator")
+    second = dict(first, distance_from_bit=200.0, frequency=7.0, phase=60.0, force_model="pump_open",
+                  force_amplitude=700.0)
+    doc["oscillators"] = [first, second]
+    m = setup.build_model(parse_case(doc), True)
+    assert m.n_tools == 2 and m.tool_pair_nodes[1] >= 0
+
+    def forces(t):
+        f = np.zeros(m.n_nodes)
+        for node, pair, amp, omega, phase in zip(m.tool_nodes, m.tool_pair_nodes, m.tool_amps, m.tool_omegas,
+                                                 m.tool_phases):
+            f[node] += amp * math.sin(omega * t + phase)
+            if pair >= 0:
+                f[pair] -= amp * math.sin(omega * t + phase)
+        return f
+
+    def potential(u):
+        return 0.5 * np.sum(m.k * np.diff(u) ** 2) - np.sum(m.load * u)
+
+    u, v, state = initial_state(m)
+    energies, work, done = [], [], 0.0
+    v_prev = v.copy()
+    for step in range(4000):
+        u_before, t_before = u.copy(), state[dynamics.STATE_TIME]
+        run_kernel(m, u, v, state, 1)
+        if step > 0:
+            energies.append(0.5 * np.sum(m.mass * v_prev * v) + potential(u_before))
+            work.append(done)
+        done += 0.5 * np.dot(u - u_before, forces(t_before) + forces(state[dynamics.STATE_TIME]))
+        v_prev = v.copy()
+    gained = np.array(energies) - energies[0]
+    work = np.array(work) - work[0]
+    assert np.max(np.abs(work)) > 1.0  # the tools did work (J)
+    assert np.max(np.abs(gained - work)) <= 1e-9 * np.max(np.abs(work)) + 1e-9
