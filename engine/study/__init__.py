@@ -25,7 +25,8 @@ Below the study: the model set-up from a case (engine.transient.setup: build_mod
 run loop (engine.transient.runner) and a run's result (engine.transient.run: Run, Cancelled); beside it,
 where batches run (engine.parallel.executors).
 """
-from engine.study.placement import (MIN_DISTANCE_FROM_BIT, FrictionRelease, friction_release, placement_words,
+from engine.study.placement import (MIN_DISTANCE_FROM_BIT, FrictionRelease, friction_release, placement_key,
+                                    placement_words,
                                     quarter_wave_lines, recommend_placement)
 from engine.study.results import Batch, Detf, Sweep, ToolShares
 from engine.study.runs import (baseline_key, check_detf, check_runs, detf, expected_duration, simulate,
@@ -37,8 +38,9 @@ from engine.transient.setup import (build_model, buoyancy, check_reachable, elem
 
 __all__ = [
     "simulate", "detf", "sweep", "sweeps", "detf_runs", "torque_drag", "build_model",
-    "recommend_placement", "quarter_wave_lines", "friction_release", "placement_words", "MIN_DISTANCE_FROM_BIT",
-    "Run", "Detf", "Sweep", "Batch", "ToolShares", "tool_shares", "without_tool_case", "Cancelled", "FrictionRecord", "FrictionRelease",
+    "recommend_placement", "quarter_wave_lines", "placement_key", "friction_release", "placement_words",
+    "MIN_DISTANCE_FROM_BIT", "Run", "Detf", "Sweep", "Batch", "ToolShares", "tool_shares", "without_tool_case",
+    "Cancelled", "FrictionRecord", "FrictionRelease",
     "baseline_key", "tool_hookload", "check_detf", "check_runs", "expected_duration", "split_batches",
     "run_cost", "element_length", "trajectory_of", "segments_of", "buoyancy", "tool_md", "check_reachable",
 ]

@@ -51,12 +51,13 @@ class DesignMap:
                              "detf_err_N": self.detf_err.ravel()})
 
 
-def _allowed(x_key, y_key, x, y, limit) -> np.ndarray:
-    """Cells a recommendation may name: the tool at least `limit` (m, mwd.placement_limit) from the bit (MWD)."""
+def _allowed(x_key, y_key, x, y, limit, placement=PLACEMENT) -> np.ndarray:
+    """Cells a recommendation may name: the tool (`placement`: the key of the lowest tool's distance) at least
+    `limit` (m, mwd.placement_limit) from the bit (MWD)."""
     ok = np.ones((len(y), len(x)), dtype=bool)
-    if x_key == PLACEMENT:
+    if x_key == placement:
         ok &= (x >= limit)[None, :]
-    if y_key == PLACEMENT:
+    if y_key == placement:
         ok &= (y >= limit)[:, None]
     return ok
 
@@ -109,13 +110,14 @@ def design_map(case: Case, x_key: str, x_values, y_key: str, y_values, executor=
     detf = t["detf_N"].to_numpy().reshape(shape)
     err = t["detf_err_N"].to_numpy().reshape(shape)
     limit = placement_limit(case)[0]
-    ok = _allowed(x_key, y_key, x, y, limit)
+    placement = study.placement_key(case)
+    ok = _allowed(x_key, y_key, x, y, limit, placement)
     if not ok.any():
         raise InputError(f"map: no cell has the tool at least {limit:g} m from the bit (mwd.placement_limit)")
     best, robust = _cells(x, y, detf, err, ok)
     lines = None
-    if PLACEMENT in (x_key, y_key):
-        other_key, other, along = (y_key, y, x) if x_key == PLACEMENT else (x_key, x, y)
+    if placement in (x_key, y_key):
+        other_key, other, along = (y_key, y, x) if x_key == placement else (x_key, x, y)
         lines = []
         for v in other:
             o = study.quarter_wave_lines(case.with_value(other_key, float(v)), float(along.max()))

@@ -1,6 +1,7 @@
 """Where to place the tool: the quarter-wave lines along the string, the placement advice from a sweep over
 the distance from the bit, where the freed friction comes from, and the placement as a driller says it.
 
+    placement_key(case) -> str
     quarter_wave_lines(case, max_distance) -> dict
     recommend_placement(distance, detf, err, wavelength) -> dict
     friction_release(detf) -> FrictionRelease
@@ -24,6 +25,17 @@ from engine.well.string import lay_out, travel_time_wave_speed
 # m; closer, the tool interferes with the MWD (study's advice; typical). The default of the case's
 # mwd.placement_limit (engine.well.mwd.placement_limit), which the sweeps, maps and uncertainty studies use.
 MIN_DISTANCE_FROM_BIT = 75.0
+
+
+def placement_key(case: Case) -> str:
+    """The dotted key of the distance from the bit that placement sweeps, maps and uncertainty studies move
+    and recommend: the one tool's ('oscillator.distance_from_bit'; also without a tool) or, with an
+    `oscillators` list, the lowest tool's ('oscillators.<i>.distance_from_bit': the quarter-wave lines are
+    the bit's reflection, and the lowest tool is the one nearest it)."""
+    if "oscillators" not in case.document or not case.oscillators:
+        return "oscillator.distance_from_bit"
+    i = min(range(len(case.oscillators)), key=lambda j: case.oscillators[j].distance_from_bit)
+    return f"oscillators.{i}.distance_from_bit"
 
 
 def quarter_wave_lines(case: Case, max_distance: float) -> dict:

@@ -21,7 +21,7 @@ from engine import limits
 from engine.case import Case
 from engine.errors import InputError
 from engine.parallel.executors import LocalThreads
-from engine.study.placement import quarter_wave_lines, recommend_placement
+from engine.study.placement import placement_key, quarter_wave_lines, recommend_placement
 from engine.study.results import Batch, Detf, Sweep
 from engine.study.runs import baseline_key, check_runs, expected_duration, tool_hookload
 from engine.transient import runner
@@ -270,7 +270,7 @@ def _sweep_cases(case: Case, key: str, values: list, series) -> tuple[list, floa
         # parameter that leaves the baseline alone shares one baseline.
         cases = [(sv, v, c.with_value("numerics.element_length", h)) for sv, v, c in cases]
     limit = placement_limit(case)[0]  # mwd.placement_limit, default 75 m (typical)
-    if key == "oscillator.distance_from_bit" and max(_value_si(c, key) for _, _, c in cases) < limit:
+    if key == placement_key(case) and max(_value_si(c, key) for _, _, c in cases) < limit:
         # The recommendation needs one; say so before the runs, not after.
         raise InputError(f"placement sweep: no value is at least {limit:g} m from the bit (mwd.placement_limit)")
     return cases, h
@@ -283,7 +283,7 @@ def _sweep_result(case: Case, key: str, values: list, series, cases: list, done:
     overlay = recommendation = None
     notes = tuple(dict.fromkeys(tuple(case.notes) + tuple(n for d in done for n in d.tool.notes)
                                 + common_baseline_notes(done)))
-    if key == "oscillator.distance_from_bit":
+    if key == placement_key(case):  # the (lowest) tool's distance from the bit
         overlay = quarter_wave_lines(case, float(table["value"].max()))
         first = table if series is None else table[table["series"] == table["series"].iloc[0]]
         recommendation = recommend_placement(first["value"].to_numpy(), first["detf_N"].to_numpy(),

@@ -21,8 +21,6 @@ from engine.study.sweeps import check_study_work
 from engine.values import grid_axis
 from engine.well.mwd import placement_limit
 
-PLACEMENT = "oscillator.distance_from_bit"
-
 
 def latin_hypercube(n: int, d: int, seed: int) -> np.ndarray:
     """n points in [0, 1)^d, one in each of the n equal strata of every axis (McKay, Beckman & Conover 1979),
@@ -105,7 +103,7 @@ def uncertainty(case: Case, vary: dict, samples: int, param: str, values, seed: 
     # Linear interpolation between order statistics: monotone in the percentile, so P10 <= P50 <= P90.
     p10, p50, p90 = np.percentile(detf, [10, 50, 90], axis=0)
     rec = None
-    if param == PLACEMENT and len(values) > 1:
+    if param == study.placement_key(case) and len(values) > 1:
         wavelength = study.quarter_wave_lines(case, float(values.max()))["wavelength_m"]
         # The simulation's own noise at each value (median block-averaging error over the samples) sets the
         # plateau slack, as for a single sweep; the spread over the samples is what P10 already accounts for.

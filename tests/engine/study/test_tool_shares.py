@@ -62,3 +62,19 @@ def test_the_set_without_a_tool_keeps_the_sets_mesh(short_study):
     reduced = study.without_tool_case(case, 1)
     assert len(reduced.oscillators) == 1 and reduced.oscillator.frequency == 15.0
     assert study.element_length(reduced)[0] == h
+
+
+def test_a_placement_sweep_of_the_lowest_tool_gets_the_lines_and_the_recommendation(short_study):
+    """With two tools (the lower listed second), a sweep of the lower tool's distance (`placement_key`:
+    oscillators.1.distance_from_bit) is a placement sweep: quarter-wave lines and a recommendation (never
+    closer than the 75 m limit); a sweep of the upper tool's is a plain parameter sweep."""
+    upper = dict(short_study.document["oscillator"], distance_from_bit=450.0)
+    doc = copy.deepcopy(short_study.document)
+    doc["oscillators"] = [upper, doc.pop("oscillator")]
+    case = parse_case(doc)
+    assert study.placement_key(case) == "oscillators.1.distance_from_bit"
+    assert study.placement_key(short_study) == "oscillator.distance_from_bit"
+    s = study.sweep(case, "oscillators.1.distance_from_bit", [50.0, 100.0, 150.0, 200.0])
+    assert s.overlay["peaks_m"] and s.recommendation["distance_m"] in (100.0, 150.0)
+    other = study.sweep(case, "oscillators.0.distance_from_bit", [400.0, 500.0])
+    assert other.overlay is None and other.recommendation is None
