@@ -9,14 +9,16 @@ lays them out.
 from __future__ import annotations
 
 import io
+import time
 
 import panel as pn
 
 from dashboard import exports, panel_fix, uploads
-from dashboard.common import Note, Text
+from dashboard.common import Note, OffLoop
 from dashboard.forms import install_typing_guard
 from dashboard.runs.jobs import detf_job, sweep_job, sweeps_job
-from dashboard.runs.runner import Runner, warm_up_in_background
+from dashboard.runs.runner import Runner, timing_log, warm_up_in_background
+from dashboard.runs.status import batched, progress_line
 from dashboard.state import QUANTITIES, SWEEPABLE, Session, read_case_upload
 from dashboard.sweep_settings import SweepSettings
 from dashboard.text import plain, quote
@@ -70,8 +72,9 @@ class App(pn.viewable.Viewer):
         self.sweeps = SweepView(s, self.sweep_settings, self.sweep_button, self.runner)
 
         # Chunked and capped on the server too (a 25 MB case in one websocket message dropped the session).
+        self.case_task = uploads.UploadTask("Case", on_cancel=self._case_cancelled)  # progress and Cancel
         self.case_upload = uploads.BoundedDropper(
-            MAX_CASE_BYTES, on_refused=self._case_too_large, accepted_filetypes=[],
+            MAX_CASE_BYTES, on_refused=self._case_too_large, on_chunk=self.case_task.receiving, accepted_filetypes=[],
             multiple=False, layout="compact", sizing_mode="stretch_width", height=70, label="Open case (JSON)",
             css_classes=["detf-case-dropper", "detf-open-case"])
         self.case_upload.param.watch(self._on_case_upload, "value")
@@ -79,7 +82,8 @@ class App(pn.viewable.Viewer):
             callback=self._case_file, filename="detf_case.json", label="Save case (JSON)",
             color="default", sizing_mode="stretch_width", css_classes=["detf-save-case"])
         self.report_download = pn.widgets.FileDownload(
-            callback=self._report, filename="detf_report.html", label="One-page report (HTML)",
+            callback=OffLoop(s, self._report, label="Report").download, filename="detf_report.html",  # off the loop
+            label="One-page report (HTML)",
             color="success", sizing_mode="stretch_width")
         self.reset_button = pn.widgets.Button(label="Back to the study case", color="light",
                                               sizing_mode="stretch_width")
@@ -121,6 +125,14 @@ class App(pn.viewable.Viewer):
         label = f"{QUANTITIES[sweep['key']][0]} sweep"
         return self.runner.start([sweep_job(self.session.case, sweep, "sweep", label)], blocking=blocking)
 
+    def set_units(self, system: str) -> None:
+        """The SI/field switch: every view's changes in one message and one walk of the document (`batched`)."""
+        if system != self.session.units:
+            t0 = time.perf_counter()
+            with batched():
+                self.session.units = system
+            timing_log.info("units switch: %.3f s on the server", time.perf_counter() - t0)  # the benchmark's
+
     def reset(self) -> None:
         """Back to the study case: nothing of the well before stays (`Session.case_changed`)."""
         self.session.reset_to_study()
@@ -136,11 +148,20 @@ class App(pn.viewable.Viewer):
                 data = data.encode("utf-8")
             name = name or "case.json"
             # Read and checked in a worker thread (a case of 10 MB is seconds of parsing), applied on the loop.
-            uploads.off_loop(lambda data=data, name=name: read_case_upload(data, name),
-                             lambda read, data=data, name=name: self.session.load_case_bytes(data, name, read),
-                             lambda exc, data=data, name=name: self.session.load_case_bytes(data, name, exc))
+            self.case_task.read(name, lambda data=data, name=name: read_case_upload(data, name),
+                                lambda read, data=data, name=name: self._open_case(data, name, read),
+                                lambda exc, data=data, name=name: self._open_case(data, name, exc))
         if event.new:
             event.obj.value = {}  # nothing of the upload kept in the widget
+
+    def _open_case(self, data, name, read) -> None:
+        # Not batched: a new well batched into one message (Panel's hold) left the result figures' text
+        # glyphs without their font size in the browser ("Could not resolve 'normal undefined helvetica'").
+        self.session.load_case_bytes(data, name, read)
+
+    def _case_cancelled(self, name) -> None:
+        self.case_upload.drop(name)
+        self.session.notify("warning", f"Case {quote(name, 80)!r}: upload cancelled, the case is unchanged.")
 
     def _case_too_large(self, name, size):
         self.session.notify("danger", f"Case {quote(name, 80)!r} not opened: more than "
@@ -172,21 +193,21 @@ class App(pn.viewable.Viewer):
     # ------------------------------------------------------------------ layout
     def sidebar(self):
         s, r = self.session, self.runner
-        units = pn.widgets.RadioButtonGroup.from_param(s.param.units, options={"SI (m, kN)": "si",
-                                                                                "Field (ft, klbf)": "field"},
-                                                       color="primary", variant="outline",
-                                                       sizing_mode="stretch_width", name="Units")
+        units = pn.widgets.RadioButtonGroup(options={"SI (m, kN)": "si", "Field (ft, klbf)": "field"},
+                                            value=s.units, color="primary", variant="outline",
+                                            sizing_mode="stretch_width", name="Units")
+        units.param.watch(lambda e: self.set_units(e.new), "value")
+        s.param.watch(lambda e: setattr(units, "value", e.new), "units")
         return [
             pn.pane.Markdown("**Units**", margin=(0, 10)), units,
             pn.Row(self.run_button, self.cancel_button, sizing_mode="stretch_width"),
-            pn.indicators.Progress(value=r.param.progress, max=100, sizing_mode="stretch_width", height=16,
-                                   bar_color="primary"),
-            # Text: the status changes with every progress report, of every session; a plain Markdown pane
-            # re-sent its stylesheets each time (a whole-document walk in Bokeh on the shared event loop).
-            Text(r.param.status.rx.pipe(plain), sizing_mode="stretch_width", margin=(0, 10), name="status"),
+            # One pane for the bar and the status text: a progress report is one Bokeh change, not two
+            # (`runs.status`); a Text: a plain Markdown pane re-sent its stylesheets with every report.
+            progress_line(r, sizing_mode="stretch_width", margin=(0, 10), name="status",
+                          css_classes=["detf-run-status"]),
             pn.layout.Divider(),
             pn.pane.Markdown("**Case file** (the engine's JSON)", margin=(0, 10)),
-            self.case_download, self.case_upload, self.reset_button,
+            self.case_download, self.case_upload, self.case_task.panel(), self.reset_button,
             pn.layout.Divider(),
             pn.pane.Markdown("**For the well plan**", margin=(0, 10)), self.report_download,
             pn.pane.Markdown("Each plot has its own Export button (PNG, SVG, HTML, CSV).",

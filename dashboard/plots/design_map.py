@@ -13,16 +13,54 @@ from dashboard.plots.style import (ACCENT, DIP, PEAK, TOOL, frame_options, line_
 from dashboard.state import QUANTITIES
 
 PLACEMENT = "oscillator.distance_from_bit"  # the placement: the quarter-wave lines and the MWD zone go along it
+SPACING = "spacing"  # a pair map's second axis (engine.study.designmap.SPACING): lower tool's bottom to the upper's
+
+
+def axis_quantity(key: str) -> tuple[str, str]:
+    """(label, dimension) of a map axis: a case key's from QUANTITIES, and a pair map's own axes (the lower
+    tool's distance 'oscillators.<i>.distance_from_bit', the spacing to the upper tool)."""
+    if key == SPACING:
+        return "Spacing to the upper tool", "length"
+    if key.startswith("oscillators.") and key.endswith(".distance_from_bit"):
+        return "Lower tool distance from bit", "length"
+    text, dim, _ = QUANTITIES[key]
+    return text, dim
 
 
 def _dim(key, system):
-    text, dim, _ = QUANTITIES[key]
+    text, dim = axis_quantity(key)
     return hv.Dimension(key.replace(".", "_"), label=text, unit=U.label(dim, system) or None), U.factor(dim, system)
+
+
+def _pair_lines(dmap, xd, yd, fx, fy, backend) -> list:
+    """A pair map's lines inside the grid: the lower tool's own ¼λ peaks / ½λ dips as vertical lines (along
+    its distance), and the ¼λ / ½λ spacings (`dmap.spacing`, at the robust cell's lower tool) as horizontal
+    lines, each family labelled once."""
+    out = []
+    xlo, xhi = dmap.x.min() - _half_step(dmap.x), dmap.x.max() + _half_step(dmap.x)
+    ylo, yhi = dmap.y.min() - _half_step(dmap.y), dmap.y.max() + _half_step(dmap.y)
+    families = []
+    if dmap.lines:
+        r = dmap.lines[0]
+        families += [("x", r["peaks_m"], "lower tool ¼λ peaks", "black", "dashed"),
+                     ("x", r["dips_m"], "lower tool ½λ dips", DIP, "dotted")]
+    if dmap.spacing:
+        families += [("y", dmap.spacing["quarter_m"], "¼λ spacings", PEAK, "dashed"),
+                     ("y", dmap.spacing["half_m"], "½λ spacings", ACCENT, "dotted")]
+    for axis, values, label, color, dash in families:
+        inside = [v for v in values if (xlo <= v <= xhi if axis == "x" else ylo <= v <= yhi)]
+        for n, v in enumerate(inside):
+            pts = ([(v * fx, ylo * fy), (v * fx, yhi * fy)] if axis == "x"
+                   else [(xlo * fx, v * fy), (xhi * fx, v * fy)])
+            curve = hv.Curve(pts, xd, yd, **({"label": label} if n == 0 else {}))
+            out.append(curve.opts(**line_options(backend, color, dash, 2)))
+    return out
 
 
 def heat_map(dmap, system="si", backend="bokeh", framewise=True):
     """DETF on the grid (colour), with the ¼λ peak and ½λ dip lines of each row joined into curves (λ = c/f of
-    that row), the best cell (star) and the best robust region (box)."""
+    that row), the best cell (star) and the best robust region (box). A pair map (y: the spacing) draws the
+    lower tool's ¼λ/½λ placement lines and the ¼λ/½λ spacing lines instead (`_pair_lines`)."""
     fu = U.label("force", system)
     if dmap is None:
         return placeholder("Press Run map", backend, "x", "y", "DETF design map")
@@ -32,7 +70,9 @@ def heat_map(dmap, system="si", backend="bokeh", framewise=True):
     x, y, z = dmap.x * fx, dmap.y * fy, dmap.detf * U.factor("force", system)
     parts = [hv.QuadMesh((x, y, z), [xd, yd], zd).opts(**options(
         backend, dict(cmap="viridis", colorbar=True), bokeh=dict(tools=["hover"]), mpl=dict()))]
-    if dmap.lines:
+    if dmap.y_key == SPACING:
+        parts += _pair_lines(dmap, xd, yd, fx, fy, backend)
+    elif dmap.lines:
         on_x = dmap.x_key == PLACEMENT
         fl = U.factor("length", system)
         for name, color, dash in (("peaks_m", PEAK, "dashed"), ("dips_m", DIP, "dotted")):
@@ -53,8 +93,9 @@ def heat_map(dmap, system="si", backend="bokeh", framewise=True):
     parts.append(hv.Bounds(box).opts(**line_options(backend, "#ff7f00", "solid", 3)))
     parts.append(hv.Scatter([(r["x"] * fx, r["y"] * fy)], xd, yd, label="robust region (centre)").opts(
         **options(backend, dict(color="#ff7f00", marker="s"), bokeh=dict(size=12), mpl=dict(s=80))))
-    title = (f"DETF design map — best {b['detf_N'] * U.factor('force', system):.1f} {fu}; robust region ≥ "
-             f"{r['region_min_N'] * U.factor('force', system):.1f} {fu}")
+    # Numbers by each quantity's one rounding rule (units.shown), as the summary and the boxes give them.
+    title = (f"DETF design map — best {U.shown(b['detf_N'], 'force', system)}; robust region ≥ "
+             f"{U.shown(r['region_min_N'], 'force', system)}")
     # matplotlib: the legend below the axes, or it collides with the colour bar on the right; and a square
     # axes, because with a numeric aspect HoloViews draws the colour bar inside the axes.
     opts = frame_options(backend, title, framewise, x=xd, y=yd, height=420,
@@ -71,7 +112,7 @@ def _half_step(v):
 def band(unc, system="si", backend="bokeh", framewise=True):
     """P10–P90 band of DETF around the placement curve of the case itself, the P50 line, and the robust
     placement (best P10, ≥ 75 m, plateau rule)."""
-    fu, lu = U.label("force", system), U.label("length", system)
+    fu = U.label("force", system)
     y_dim = hv.Dimension("detf", label="DETF", unit=fu)
     if unc is None:
         return placeholder("Press Run uncertainty", backend, "distance", y_dim, "DETF uncertainty band")
@@ -101,6 +142,7 @@ def band(unc, system="si", backend="bokeh", framewise=True):
         parts.append(vline(rx, backend, ACCENT, "solid", 3, 0.5))
         parts.append(hv.Scatter([(rx, rec["p10_N"] * ff)], x_dim, y_dim, label="robust placement (best P10)").opts(
             **options(backend, dict(color=ACCENT, marker="*"), bokeh=dict(size=22), mpl=dict(s=300))))
-        title += f" — robust placement {rx:.0f} {lu} (P10 {rec['p10_N'] * ff:.1f} {fu})"
+        title += (f" — robust placement {U.shown(rec['distance_m'], 'length', system)} "
+                  f"(P10 {U.shown(rec['p10_N'], 'force', system)})")
     return hv.Overlay(parts).opts(**frame_options(backend, title, framewise, x=x_dim, y=y_dim,
                                                   legend_position="right"))

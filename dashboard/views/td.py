@@ -8,6 +8,7 @@ up another user's page; both are bounded by `engine.limits` before any hookload 
 """
 from __future__ import annotations
 
+import re
 
 import pandas as pd
 import panel as pn
@@ -19,10 +20,21 @@ from dashboard.common import Live, Text, ViewExportBar
 from dashboard.plots.td import BroomFigure, broomstick_plot, buckling_profile
 from dashboard.runs.jobs import Job, stoppable
 from dashboard.runs.runner import Runner, TabOutbox
-from dashboard.text import plain
+from dashboard.text import plain, quote
 from engine.errors import InputError
 
 TD_PLOTS = {"buckling": "Buckling profile", "broomstick": "Broomstick chart"}
+
+# The engine's sentences quote forces in kN and depths as "MD … m" (a fit's warning, a lock-up reason):
+# re-shown in the display units by the quantities' rounding rules.
+ENGINE_FORCE = re.compile(r"(-?\d+(?:\.\d+)?) kN\b")
+ENGINE_MD = re.compile(r"MD (\d+(?:\.\d+)?) m\b")
+
+
+def in_display_units(text: str, system: str) -> str:
+    """An engine sentence with its kN and "MD … m" figures in `system`'s units (and rounding)."""
+    text = ENGINE_MD.sub(lambda m: f"MD {U.shown(float(m.group(1)), 'length', system)}", text)
+    return ENGINE_FORCE.sub(lambda m: U.shown(float(m.group(1)) * 1e3, "force", system), text)
 
 
 def _tool_md(case):
@@ -67,6 +79,9 @@ class TorqueDragView(pn.viewable.Viewer):
         self.upload = pn.widgets.FileInput(accept=".csv,.tsv,.txt,.xlsx", sizing_mode="stretch_width",
                                            css_classes=["detf-td-upload"])
         self.upload.param.watch(self._on_upload, "value")
+        # The read's progress and Cancel (a Cancel keeps the previous points; the read's late answer is ignored).
+        self.upload_task = uploads.UploadTask("Hookloads", on_cancel=self._upload_cancelled)
+        self._quiet_cancel = False
         self.draw_button = pn.widgets.Button(label="Draw broomstick", color="primary")
         self.draw_button.on_click(lambda e: self.draw())
         self.fit_button = pn.widgets.Button(label="Fit friction", color="primary")
@@ -181,15 +196,24 @@ class TorqueDragView(pn.viewable.Viewer):
         self.step = min(hi, max(lo, si))
 
     def _on_upload(self, event):
-        from engine.readers.hookloads import read_measured
-
         if not event.new:
             return
-        data, filename = event.new, self.upload.filename or "hookloads.csv"
-        # Read in a worker thread (with a time limit), the result applied on the session's event loop: parsing a
-        # large file on the loop froze every user's page.
-        uploads.off_loop(lambda: read_measured(data, filename),
-                         lambda measured: self._measured_read(filename, measured), self._measured_refused)
+        self.read_upload(self.upload.filename or "hookloads.csv", event.new)
+
+    def read_upload(self, filename: str, data: bytes, blocking: bool | None = None) -> None:
+        """Read an uploaded hookload file in a worker thread (with a time limit: parsing a large file on the
+        loop froze every user's page), shown by `upload_task` with Cancel; the points are applied on the event
+        loop unless cancelled meanwhile. `blocking`: as `uploads.off_loop`."""
+        from engine.readers.hookloads import read_measured
+
+        self.upload_task.read(filename, lambda: read_measured(data, filename),
+                              lambda measured: self._measured_read(filename, measured), self._measured_refused,
+                              blocking=blocking)
+
+    def _upload_cancelled(self, name: str) -> None:
+        self.upload.param.update(value=None, filename=None)
+        if not self._quiet_cancel:
+            self.session.notify("warning", f"Hookloads {quote(name, 80)!r}: upload cancelled, previous points kept.")
 
     def _measured_read(self, filename: str, measured) -> None:
         self.measured, self.fit, self.fitted = measured, None, None
@@ -254,14 +278,17 @@ class TorqueDragView(pn.viewable.Viewer):
         fit = self.fit
         values = ", ".join(f"{k.replace('friction_', 'μ ')} = {v:.3f} ± {fit.errors[k]:.3f}"
                            for k, v in fit.values.items())
-        return plain(f"Fit: {values}; RMS residual {U.shown(fit.rms, 'force', self.session.units)} over "
-                     f"{len(fit.residual)} points." + "".join(f" Warning: {w}." for w in fit.warnings))
+        system = self.session.units
+        return plain(f"Fit: {values}; RMS residual {U.shown(fit.rms, 'force', system)} over "
+                     f"{len(fit.residual)} points."
+                     + "".join(f" Warning: {in_display_units(w, system)}." for w in fit.warnings))
 
     def _show_fit(self, fit, fitted) -> None:
         self.fit, self.fitted = fit, fitted
         self.fit_text.object = self._fit_words()
         if fit.warnings:
-            self.session.notify("warning", f"Fitted, but: {'; '.join(fit.warnings)}.")
+            self.session.notify("warning", "Fitted, but: " + "; ".join(in_display_units(w, self.session.units)
+                                                                        for w in fit.warnings) + ".")
         self.use_button.disabled = False
         self._redraw()
 
@@ -309,14 +336,11 @@ class TorqueDragView(pn.viewable.Viewer):
         if self.limits is None:
             return ("**Lock-up limits**: press *Lock-up limits* (highest reachable WOB, and where dWOB/dS falls "
                     "below 0.1).")
-        import re
-
         force = lambda v: U.shown(v, "force", system)  # noqa: E731
         delta = lambda v: ("+" if v >= 0 else "") + force(v)  # noqa: E731
 
         def reason(text):
-            return re.sub(r"MD (\d+(?:\.\d+)?) m\b", lambda m: f"MD {U.shown(float(m.group(1)), 'length', system)}",
-                          text)
+            return in_display_units(text, system)
         lim, on, off = self.limits
         text = (f"**Lock-up limits** (sliding in): highest reachable WOB {force(lim.wob_max)} "
                 f"({reason(lim.max_reason)}); "
@@ -371,6 +395,12 @@ class TorqueDragView(pn.viewable.Viewer):
         self.use_button.disabled = True
         self.fit_text.object = ("Upload measured hookloads (CSV/XLSX: bit depth, hookload, mode; units in the header), "
                                 "then **Fit**.")
+        if self.upload_task.running:  # a file of the old well still being read: its points are not this well's
+            self._quiet_cancel = True
+            try:
+                self.upload_task.cancel()
+            finally:
+                self._quiet_cancel = False
         self.upload.param.update(value=None, filename=None)
         self.upload.clear()
         self._redraw()
@@ -416,7 +446,8 @@ class TorqueDragView(pn.viewable.Viewer):
             pn.pane.Markdown("#### Lock-up limits (sliding in)", margin=(0, 10)), self.limits_button,
             pn.layout.Divider(),
             pn.pane.Markdown("#### Calibrate friction from measured hookloads", margin=(0, 10)),
-            self.upload, pn.widgets.RadioButtonGroup.from_param(self.param.fit_what, name="Fit"),
+            self.upload, self.upload_task.panel(margin=(0, 0, 4, 0)),
+            pn.widgets.RadioButtonGroup.from_param(self.param.fit_what, name="Fit"),
             pn.Row(self.fit_button, self.use_button), self.fit_text,
             pn.layout.Divider(),
             pn.Row(self.cancel_button),
