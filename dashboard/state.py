@@ -468,6 +468,13 @@ def read_case_upload(data: bytes, filename: str):
         raise InputError(f"not a JSON case file ({reason})") from None
     setup = None
     if isinstance(doc, dict):
+        if "oscillators" in doc and "oscillator" not in doc:
+            # Several tools: the dashboard edits and runs one tool (its Design map tab maps a pair of that tool).
+            n = len(doc["oscillators"]) if isinstance(doc["oscillators"], list) else "several"
+            raise InputError(f"it has {n} tools (an `oscillators` list), and the dashboard runs one tool; run the "
+                             "set with the command line (`detf simulate`, and `detf map --x "
+                             "oscillators.0.distance_from_bit=... --y spacing=...` for a pair), or map a pair of "
+                             "one tool on the Design map tab.")
         if "oscillator" not in doc:
             raise InputError("it has no oscillator block, and the dashboard places a tool (the command line runs "
                              "`detf td` on it).")

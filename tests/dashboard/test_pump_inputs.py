@@ -84,3 +84,4 @@ def test_the_boxes_follow_the_unit_switch(app):
     assert box.value == "4351"  # 300 bar in psi, by the psi rounding rule (whole psi)
     limit = pump.widget("placement_limit")
     assert limit.label.endswith("(ft)") and limit.value == "246.1"  # the typical 75 m, shown in feet
+
