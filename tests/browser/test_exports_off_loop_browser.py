@@ -41,34 +41,36 @@ def test_report_and_plot_exports_leave_another_session_responsive(browser, serve
     """Session A downloads the report, then the trajectory as SVG; B's round trips meanwhile stay within the
     bounds, and A gets both files (the report with its pressure budget, the SVG with its axes)."""
     a, b = (open_app(browser.new_context().new_page(), server_url) for _ in range(2))
-    # A's Trajectory tab is built on its first visit, on the server's loop (≈ 0.5 s): before the measurement,
-    # so that what follows measures the renders alone (a tab's first visit is a separate, known cost).
-    tab(a, "Trajectory")
-    a.locator(".detf-export-trajectory").first.wait_for(timeout=30_000)
-    tab(a, "Oscillator & operation")
-    round_trip(b)  # warm: the first round trip builds the alert
-    idle_times = [round_trip(b, 3 + k / 100) for k in range(10)]
-    idle, idle_max = float(np.median(idle_times)), max(idle_times)
-    report, report_dl, report_s = round_trips_until_download(
-        a, b, lambda: a.get_by_role("button", name="One-page report (HTML)").click(), 2.001)
-    assert "Pressure budget" in Path(report_dl.path()).read_text()
-    tab(a, "Trajectory")
-    a.locator("select:visible").filter(has_text="PNG image").first.select_option(label="SVG image")
-    a.wait_for_timeout(500)
-    svg, svg_dl, svg_s = round_trips_until_download(
-        a, b, lambda: a.locator(".detf-export-trajectory").first.click(), 4.001)
-    assert svg_dl.suggested_filename.endswith(".svg") and "<svg" in Path(svg_dl.path()).read_text()
-    print(f"\nidle round trip median {idle:.3f} s, max {idle_max:.3f} s; median bound {target(idle):.2f} s (target "
-          f"{TARGET_S} s), each {bound(idle, idle_max):.2f} s; report {report_s:.1f} s: {len(report)} round trips, "
-          f"max {max(report):.3f} s, median {np.median(report):.3f} s; trajectory SVG {svg_s:.1f} s: {len(svg)} "
-          f"round trips, max {max(svg):.3f} s, median {np.median(svg):.3f} s\nreport {[round(t, 2) for t in report]}"
-          f"\nsvg {[round(t, 2) for t in svg]}")
-    # The render lasted while B was measured (with the render on the loop, B's first round trip waits for all
-    # of it and is the only one).
-    assert len(report) >= 3 and len(svg) >= 3, (report, svg)
-    for name, times in (("report", report), ("trajectory svg", svg)):
-        assert np.median(times) <= target(idle), (name, times, idle)
-        assert max(times) <= bound(idle, idle_max), (name, times, idle_times)
-    assert a.detf_errors == [] and b.detf_errors == []
-    for p in (a, b):
-        p.context.close()
+    try:
+        # A's Trajectory tab is built on its first visit, on the server's loop (≈ 0.5 s): before the measurement,
+        # so that what follows measures the renders alone (a tab's first visit is a separate, known cost).
+        tab(a, "Trajectory")
+        a.locator(".detf-export-trajectory").first.wait_for(timeout=30_000)
+        tab(a, "Oscillator & operation")
+        round_trip(b)  # warm: the first round trip builds the alert
+        idle_times = [round_trip(b, 3 + k / 100) for k in range(10)]
+        idle, idle_max = float(np.median(idle_times)), max(idle_times)
+        report, report_dl, report_s = round_trips_until_download(
+            a, b, lambda: a.get_by_role("button", name="One-page report (HTML)").click(), 2.001)
+        assert "Pressure budget" in Path(report_dl.path()).read_text()
+        tab(a, "Trajectory")
+        a.locator("select:visible").filter(has_text="PNG image").first.select_option(label="SVG image")
+        a.wait_for_timeout(500)
+        svg, svg_dl, svg_s = round_trips_until_download(
+            a, b, lambda: a.locator(".detf-export-trajectory").first.click(), 4.001)
+        assert svg_dl.suggested_filename.endswith(".svg") and "<svg" in Path(svg_dl.path()).read_text()
+        print(f"\nidle round trip median {idle:.3f} s, max {idle_max:.3f} s; median bound {target(idle):.2f} s (target "
+              f"{TARGET_S} s), each {bound(idle, idle_max):.2f} s; report {report_s:.1f} s: {len(report)} round trips, "
+              f"max {max(report):.3f} s, median {np.median(report):.3f} s; trajectory SVG {svg_s:.1f} s: {len(svg)} "
+              f"round trips, max {max(svg):.3f} s, median {np.median(svg):.3f} s\nreport {[round(t, 2) for t in report]}"
+              f"\nsvg {[round(t, 2) for t in svg]}")
+        # The loop answered B while the render went on: with the render on the loop, B's first round trip waits for
+        # all of it and is the only one (a warm server renders the SVG in ~1 s: two round trips then).
+        assert len(report) >= 2 and len(svg) >= 2, (report, svg)
+        for name, times in (("report", report), ("trajectory svg", svg)):
+            assert np.median(times) <= target(idle), (name, times, idle)
+            assert max(times) <= bound(idle, idle_max), (name, times, idle_times)
+        assert a.detf_errors == [] and b.detf_errors == []
+    finally:  # a failed check must not leave two live pages on the shared server for the next tests
+        for p in (a, b):
+            p.context.close()

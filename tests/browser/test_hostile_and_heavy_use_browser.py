@@ -172,7 +172,7 @@ def test_oversized_uploads_refused_with_messages_and_memory_kept(page, server_ur
 
 def test_closed_tab_stops_its_runs(browser, server_url, server):
     """Closing the tab mid-run: its run stops (the run watches its session's connection, 1 s grace) and the
-    server's CPU is back to idle within 3 s. The run is long (600 s simulated per run, minutes of work) so
+    server's CPU is back to idle within 3 s (idle in one of the 2 s windows that follow). The run is long (600 s simulated per run, minutes of work) so
     that it cannot simply have finished by then."""
     context = browser.new_context()
     page = open_app(context.new_page(), server_url)
@@ -184,9 +184,17 @@ def test_closed_tab_stops_its_runs(browser, server_url, server):
     assert server.cpu_seconds() - c0 > 0.5  # it was computing
     context.close()
     time.sleep(1.0 + 2.0)  # the 1 s grace, then the 2 s the run has to stop
-    c1 = server.cpu_seconds()
-    time.sleep(2.0)
-    assert (server.cpu_seconds() - c1) / 2.0 < 0.25, "the closed session's run still burns CPU"
+    # A run that did not stop burns a core in every window; other work of the shared server (Bokeh destroying
+    # the sessions of earlier tests every 17 s, a collection) only in one: the server must be idle in one of
+    # three 2 s windows.
+    loads = []
+    for _ in range(3):
+        c1 = server.cpu_seconds()
+        time.sleep(2.0)
+        loads.append((server.cpu_seconds() - c1) / 2.0)
+        if loads[-1] < 0.25:
+            break
+    assert min(loads) < 0.25, f"the closed session's run still burns CPU: {loads} cores"
 
 
 # A closed page's session is destroyed after Bokeh's unused-session lifetime (15 s) at its next check (every
