@@ -16,7 +16,7 @@ import panel as pn
 from dashboard import exports, panel_fix, uploads
 from dashboard.common import Note, OffLoop
 from dashboard.forms import install_typing_guard
-from dashboard.runs.jobs import detf_job, sweep_job, sweeps_job
+from dashboard.runs.jobs import detf_job, shares_jobs, sweep_job, sweeps_job
 from dashboard.runs.runner import Runner, timing_log, warm_up_in_background
 from dashboard.runs.status import batched, progress_line
 from dashboard.state import QUANTITIES, SWEEPABLE, Session, read_case_upload
@@ -110,7 +110,7 @@ class App(pn.viewable.Viewer):
         case = self.session.case
         label = QUANTITIES[sweep["key"]][0]
         # The WOB comparison first (a few seconds), then both sweeps through one pool of workers.
-        jobs = [detf_job(case),
+        jobs = [detf_job(case), *shares_jobs(case),  # with several tools, what each adds
                 sweeps_job(case, [("placement", place), ("sweep", sweep)], f"Placement sweep + {label} sweep")]
         if self.tabs is not None:
             self.tabs.active = RESULTS_TAB

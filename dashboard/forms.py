@@ -22,7 +22,8 @@ import panel as pn
 import param
 
 from dashboard import units as U
-from dashboard.state import QUANTITIES, Session, schema_entry, value_of
+from dashboard.state import QUANTITIES, Session, schema_entry
+from dashboard.tools import dotted
 from dashboard.runs.status import batched
 from engine.errors import InputError
 from engine.units import shorten
@@ -186,7 +187,7 @@ class QuantityForm(pn.viewable.Viewer):
         self._boxes: dict[str, list] = {}
         self._relabel()
         self._pull()
-        session.param.watch(lambda *e: self._pull(), "case")
+        session.param.watch(lambda *e: self._pull(), ["case", "tool"])  # tool: the selected one of several
         session.param.watch(lambda *e: (self._relabel(), self._pull()), "units")
         if self.FIELDS:
             self.param.watch(self._on_edit, list(self.FIELDS))
@@ -209,10 +210,10 @@ class QuantityForm(pn.viewable.Viewer):
 
     def _pull(self) -> None:
         """Show the case's values (no edit is sent back)."""
-        system, case = self.session.units, self.session.case
+        system = self.session.units
         values = {}
         for name, key in self.FIELDS.items():
-            v = value_of(case, key)
+            v = self.session.value(key)  # a tool input: the selected tool's (Session.key_for)
             dim = self._dimension(name)
             values[name] = v if dim in ("choice", "bool", "count") else U.to_display(v, dim, system)
         self._syncing = True
@@ -272,7 +273,8 @@ class QuantityForm(pn.viewable.Viewer):
     def _out_of_range(self, name: str, changes: dict) -> bool:
         """True if the refused edit of `name` was refused for its own value, outside the schema's bounds."""
         key, refused = self.FIELDS[name], self.session.refused
-        if refused is None or refused.key != key or changes.get(key) is None:
+        # The engine names the selected tool's key as the case has it ('oscillators[1].frequency').
+        if refused is None or dotted(refused.key or "") != self.session.key_for(key) or changes.get(key) is None:
             return False
         lo, hi = schema_entry(key)[2] or (None, None)
         value = changes[key]

@@ -44,11 +44,28 @@ def recommendation(rec: dict, system: str, sweep=None) -> tuple[str, str]:
 
 
 def detf_line(detf, case, system: str) -> str:
-    """'DETF at 201 m: 12.34 ± 0.05 kN (mean WOB 94.4 kN with the tool, 60.0 kN without)'."""
+    """'DETF at 201 m: 12.34 ± 0.05 kN (mean WOB 94.4 kN with the tool, 60.0 kN without)'; with several tools
+    'DETF of the 2 tools (201 m and 276 m from the bit): ... (mean WOB ... with the tools, ... with none)'."""
     F = "force"
+    if len(case.oscillators) > 1:
+        at = " and ".join(q(o.distance_from_bit, "length", system, ".0f") for o in case.oscillators)
+        return (f"**DETF of the {len(case.oscillators)} tools ({at} from the bit):** "
+                f"{pm(detf.value, detf.error, F, system)} (mean WOB {q(detf.tool.mean_wob, F, system, '.1f')} "
+                f"with the tools, {q(detf.baseline.mean_wob, F, system, '.1f')} with none)")
     return (f"**DETF at {q(case.oscillator.distance_from_bit, 'length', system, '.0f')}:** "
             f"{pm(detf.value, detf.error, F, system)} (mean WOB {q(detf.tool.mean_wob, F, system, '.1f')} with "
             f"the tool, {q(detf.baseline.mean_wob, F, system, '.1f')} without)")
+
+
+def shares_lines(shares, case, system: str) -> list[str]:
+    """What each tool of a set adds over the set without it, one line per tool in the driller's words:
+    'Tool 2 (upper), 276 m from the bit: adds 1.77 ± 0.02 kN'. [] for None or one tool."""
+    from dashboard import tools
+
+    if shares is None or len(shares.without) < 2 or len(case.oscillators) != len(shares.without):
+        return []
+    return [f"{tools.name(case, i, system)}: adds {pm(shares.adds(i), shares.adds_error(i), 'force', system)}"
+            for i in range(len(shares.without))]
 
 
 def human(v: float) -> str:
@@ -80,12 +97,17 @@ def shown_value(v, dim: str, system: str, key: str = "") -> str:
 
 
 _KEY = re.compile(r"\b(bit_depth|[a-z]+\.[a-z_]+)\b(?::)?")
+# A tool of a list, as the engine names it ('oscillators[1].distance_from_bit', 'oscillators.1.frequency',
+# 'oscillators[0] at 201 m') and the driller says it (tool 2: its number in the case's list, from 1).
+_TOOL_KEY = re.compile(r"\boscillators(?:\[(\d+)\]|\.(\d+))\.([a-z_]+)\b(:?)")
+_TOOL = re.compile(r"\boscillators\[(\d+)\]")
 _EXCEPTION = re.compile(r"\s*\(([A-Z][A-Za-z]*(?:Error|Exception|Warning))\)")
 
 
 def for_driller(text: str) -> str:
     """A message in the driller's words: the case's internal keys ('oscillator.force_amplitude: ') become
-    the inputs' labels ('Force amplitude: '), and an exception's class name in brackets ('(UndefinedUnitError)')
+    the inputs' labels ('Force amplitude: '), a tool of a list its number ('oscillators[1].frequency: ' ->
+    'Frequency of tool 2: ', 'oscillators[0] at 201 m' -> 'tool 1 at 201 m'), and an exception's class name in brackets ('(UndefinedUnitError)')
     what to type instead. (The String tab words 'string[2].od' as its table's row and column itself.)"""
     def key(m):
         k = m.group(1)
@@ -99,6 +121,13 @@ def for_driller(text: str) -> str:
             return ": not a unit known here (type a number in the box's unit, or e.g. '20 kN', '13.5 klbf')"
         return ""
 
+    def tool_key(m):
+        i = int(m.group(1) or m.group(2))
+        k = f"oscillator.{m.group(3)}"
+        label = QUANTITIES[k][0] if k in QUANTITIES else m.group(3).replace("_", " ")
+        return f"{label} of tool {i + 1}" + m.group(4)
+
+    text = _TOOL.sub(lambda m: f"tool {int(m.group(1)) + 1}", _TOOL_KEY.sub(tool_key, text))
     return _EXCEPTION.sub(exception, _KEY.sub(key, text))
 
 
@@ -109,11 +138,14 @@ def recommended_words(case, rec: dict, system: str) -> dict | None:
     from engine import study
     from engine.errors import InputError
 
+    from dashboard.tools import run_key
+
+    key = run_key(case, "oscillator.distance_from_bit")  # with several tools, the lowest (the sweep moved it)
     try:
-        moved = case.with_values({"oscillator.distance_from_bit": float(rec["distance_m"])})
+        moved = case.with_values({key: float(rec["distance_m"])})
         words = study.placement_words(moved, system)
         snapped_m = words["distance_from_bit_m"] - words["offset_m"]
-        at = study.placement_words(moved.with_values({"oscillator.distance_from_bit": snapped_m}), system)
+        at = study.placement_words(moved.with_values({key: snapped_m}), system)
     except (InputError, KeyError, ValueError):
         return None
     return {**words, "snapped_m": snapped_m, "snapped": at}

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import param
 
+from dashboard import tools
 from dashboard import units as U
 from dashboard.quantities import PLAUSIBLE, QUANTITIES, SWEEPABLE  # noqa: F401  (the views import them from here)
 from dashboard.sentences import for_driller, recommended_words, shown_value
@@ -51,8 +52,11 @@ def profile_key(case: Case) -> str:
         if drop is None:
             continue
         doc[k] = {kk: vv for kk, vv in v.items() if kk not in drop} if drop else v
+    if "oscillators" in doc:  # several tools: each item as the one tool's block
+        doc["oscillators"] = [{kk: vv for kk, vv in item.items() if kk not in NOT_IN_PROFILE["oscillator"]}
+                              for item in doc["oscillators"]]
     doc["numerics"] = {k: v for k, v in (case.document.get("numerics") or {}).items() if k in NUMERICS_IN_PROFILE}
-    doc["pump_open_force_N"] = case.tool.pump_open_force if case.tool is not None else 0.0
+    doc["pump_open_force_N"] = [t.pump_open_force for t in case.tools]
     return canonical_json(doc)
 
 
@@ -98,10 +102,14 @@ def value_of(case: Case, key: str):
     try:
         for part in key.split("."):
             node = node[int(part)] if isinstance(node, list) else node[part]
-    except KeyError:
+    except (KeyError, IndexError):
         # The document keeps only what the user gave; a tool value from the catalogue, the defaults or the
-        # hydraulics (frequency and force from the flow rate) is read from the resolved oscillator.
+        # hydraulics (frequency and force from the flow rate) is read from the resolved oscillator (of the list:
+        # `oscillators.<i>.<x>`, tool i's).
         section, _, name = key.partition(".")
+        i, attr = tools.index_of(key), tools.form_key(key)[len(tools.PREFIX):]
+        if i is not None and i < len(case.oscillators) and hasattr(case.oscillators[i], attr):
+            return getattr(case.oscillators[i], attr)
         if section == "oscillator" and getattr(case, "oscillator", None) is not None and hasattr(case.oscillator, name):
             return getattr(case.oscillator, name)
         if section in OPTIONAL_SECTIONS and name in SCHEMA[section]:
@@ -135,10 +143,16 @@ class Session(param.Parameterized):
                                    "upload boxes, messages).")
     name_typed = param.Boolean(default=False, doc="The user named the case (typed, or it came with an opened "
                                                   "case): a new survey does not rename it then.")
+    tool = param.Integer(default=0, bounds=(0, None),
+                         doc="The tool the Oscillator tab edits: its index in the case's `oscillators` list (file "
+                             "order); 0 for a case with one tool. The forms' `oscillator.<x>` keys edit it "
+                             "(`key_for`).")
 
     detf = param.Parameter(default=None, doc="study.Detf at the current placement (tool vs baseline).")
     placement = param.Parameter(default=None, doc="study.Sweep of DETF versus distance from bit.")
     sweep = param.Parameter(default=None, doc="study.Sweep over another parameter.")
+    shares = param.Parameter(default=None, doc="study.ToolShares: what each tool of a set adds (None: one tool, "
+                                               "or not run).")
     result_cases = param.Dict(default={}, doc="Result name -> the Case it was computed for.")
 
     def __init__(self, case: Case | None = None, **params):
@@ -181,10 +195,13 @@ class Session(param.Parameterized):
         if profile_key(self.case) == key:
             self.param.update(profile=td, profile_case=case)
 
-    def _accept(self, case: Case) -> None:
+    def _accept(self, case: Case, tool: int | None = None) -> None:
         # One update: a view watching `profile` (or `case`) sees the new case with its own profile and
-        # trajectory, never the new profile beside the previous case (the oscillator marker lagged an edit).
+        # trajectory, never the new profile beside the previous case (the oscillator marker lagged an edit);
+        # nor the selected tool's index beside a case without it (`tool`: the new selection, if it changes).
         derived = self._derive(case, defer=True)
+        if tool is not None:
+            derived["tool"] = tool
         self.param.update(case=case, suggested_bit_depth=self._suggestion(case), **derived)
 
     @staticmethod
@@ -205,8 +222,8 @@ class Session(param.Parameterized):
         The caller says what happened afterwards (its message must not be cleared by a view)."""
         self.refused = None
         self._accept(case)
-        self.param.update(detf=None, placement=None, sweep=None, result_cases={}, alert="", alert_kind="info",
-                          survey_source=source, survey_notes=list(notes))
+        self.param.update(detf=None, placement=None, sweep=None, shares=None, result_cases={}, alert="",
+                          alert_kind="info", survey_source=source, survey_notes=list(notes), tool=0)
         self.param.trigger("case_changed")
 
     def reset_to_study(self) -> None:
@@ -216,9 +233,71 @@ class Session(param.Parameterized):
         self._change_well(case, *_provenance(case, "study case (reconstructed profile)"))
         self.notify("info", f"Study case restored: {case.name}.")
 
+    # ---------------------------------------------------------------- the selected tool (several tools)
+    def key_for(self, key: str) -> str:
+        """The case key an input's key edits: `oscillator.<x>` is the selected tool's (`oscillators.<i>.<x>`
+        in a case with a list, `tools.case_key`); every other key as it is. The one seam between the forms
+        (keyed as QUANTITIES) and a case with several tools."""
+        return tools.case_key(self.case, key, self.selected)
+
+    @property
+    def selected(self) -> int:
+        """The selected tool's index, within the case's tools (0 for one tool or none)."""
+        return max(0, min(self.tool, tools.count(self.case) - 1))
+
+    def value(self, key: str):
+        """The SI value of input `key` (of the selected tool, for a tool input) in the current case."""
+        return value_of(self.case, self.key_for(key))
+
+    def tool_item(self) -> dict:
+        """The case document's record of the selected tool (what the case gives for it)."""
+        return tools.item(self.case, self.selected)
+
+    def tool_settings(self):
+        """What the selected tool runs with (engine ToolSettings), None without a tool."""
+        return self.case.tools[self.selected] if self.case.tools else None
+
+    def select_tool(self, i: int) -> None:
+        """Edit tool `i` (its index in the case's list) on the Oscillator tab."""
+        self.tool = max(0, min(int(i), max(tools.count(self.case) - 1, 0)))
+
+    def add_tool(self) -> bool:
+        """A copy of the selected tool a quarter wavelength above it (`tools.with_tool_added`), selected; a one-
+        tool case becomes a list of two. False, with a message, if it does not fit."""
+        if self.case.oscillator is None:
+            self.notify("danger", "Not added: the case has no tool to copy.")
+            return False
+        src, one = self.selected, tools.count(self.case) == 1
+        before = self.case.oscillators[src].distance_from_bit
+        doc, new, distance = tools.with_tool_added(self.case, src)
+        if not self._set_document(doc, "New tool", tool=new):
+            return False
+        u = self.units
+        self.notify("success", f"Added {tools.word(new)}: a copy of {'the tool' if one else tools.word(src)} a "
+                               f"quarter wavelength above it, {U.shown(distance, 'length', u)} from the bit (it is "
+                               f"at {U.shown(before, 'length', u)}). Press Run for the set's DETF and what each "
+                               "tool adds.")
+        return True
+
+    def remove_tool(self) -> bool:
+        """Take the selected tool out (the pipe it replaced back in place); one tool left is the one-tool case
+        again. The last tool stays (the dashboard places a tool)."""
+        n = tools.count(self.case)
+        if n < 2:
+            self.notify("warning", "Not removed: the case has one tool, and the dashboard places a tool.")
+            return False
+        gone = self.selected
+        if not self._set_document(tools.with_tool_removed(self.case, gone), "Tool removal", tool=min(gone, n - 2)):
+            return False
+        self.notify("success", f"Removed {tools.word(gone)}: "
+                               + (f"{n - 1} tools left." if n > 2 else "one tool left."))
+        return True
+
     def update(self, changes: dict) -> bool:
-        """Apply {dotted key: SI value}. On bad input keep the case, set `alert`, return False. A new name
-        counts as typed by the user (a new survey keeps it)."""
+        """Apply {dotted key: SI value}; a tool input's key (`oscillator.<x>`) edits the selected tool
+        (`key_for`). On bad input keep the case, set `alert`, return False. A new name counts as typed by the
+        user (a new survey keeps it)."""
+        asked, changes = changes, {self.key_for(k): v for k, v in changes.items()}
         try:
             case = self.case.with_values(changes)
             self._accept(case)
@@ -231,7 +310,7 @@ class Session(param.Parameterized):
         self.refused = None
         self.alert = ""
         self._warn_placement()
-        self._warn_plausible(changes)
+        self._warn_plausible(asked)
         return True
 
     def _warn_plausible(self, changes: dict) -> None:
@@ -240,37 +319,45 @@ class Session(param.Parameterized):
             if key not in PLAUSIBLE:
                 continue
             lo, hi = PLAUSIBLE[key]
-            v = value_of(self.case, key)
+            v = self.value(key)
             if (lo is None or v >= lo) and (hi is None or v <= hi):
                 continue
             text, dim, _ = QUANTITIES[key]
+            text = self._tool_prefix(key) + text
             u = U.label(dim, self.units)
             shown = lambda x: f"{U.fmt_number(U.to_display(x, dim, self.units), 4)} {u}".strip()  # noqa: E731
             self.notify("warning", f"{text} {shown(v)} is outside the usual {shown(lo)} to {shown(hi)}: accepted, "
                                    "but check the value (a typical range, not a limit of the model).")
 
+    def _tool_prefix(self, key: str) -> str:
+        """'Tool 2: ' before a tool input's label in a case with several tools, else ''."""
+        return f"Tool {self.selected + 1}: " if key.startswith(tools.PREFIX) and tools.count(self.case) > 1 else ""
+
     def _warn_placement(self) -> None:
-        """A yellow note when the tool sits inside the MWD limit (accepted, but advised against)."""
+        """A yellow note when a tool sits inside the MWD limit (accepted, but advised against)."""
         from engine.well.mwd import placement_limit
 
         limit = placement_limit(self.case)[0]  # mwd.placement_limit, default 75 m (typical)
-        d = self.case.oscillator.distance_from_bit
-        if d < limit:
-            u = U.label("length", self.units)
-            self.notify("warning", f"Distance from bit {U.to_display(d, 'length', self.units):.4g} {u} is inside the "
-                                   f"{U.to_display(limit, 'length', self.units):.4g} {u} MWD limit: "
-                                   "accepted, but the tool may disturb the MWD readings.")
+        u = U.label("length", self.units)
+        for i, osc in enumerate(self.case.oscillators):
+            d = osc.distance_from_bit
+            if d < limit:
+                who = f"Tool {i + 1}: d" if tools.count(self.case) > 1 else "D"
+                self.notify("warning", f"{who}istance from bit {U.to_display(d, 'length', self.units):.4g} {u} is "
+                                       f"inside the {U.to_display(limit, 'length', self.units):.4g} {u} MWD limit: "
+                                       "accepted, but the tool may disturb the MWD readings.")
+                return
 
     def set_string(self, components: list[dict]) -> bool:
         """Replace the string (component records from the bit up, SI numbers)."""
         doc = dict(self.case.document, string=components)
         return self._set_document(doc, "String")
 
-    def _set_document(self, doc: dict, what: str, base_dir=None) -> bool:
+    def _set_document(self, doc: dict, what: str, base_dir=None, tool: int | None = None) -> bool:
         self.refused = None
         try:
             case = parse_case(doc, base_dir=base_dir)
-            self._accept(case)
+            self._accept(case, tool)
         except InputError as exc:
             self.refused = exc
             self.notify("danger", f"{what} not applied: {exc}")
@@ -381,7 +468,9 @@ class Session(param.Parameterized):
         if words is None:
             self.notify("danger", "The recommended placement does not fit this string: set the distance by hand.")
             return False
-        if not self.update({"oscillator.distance_from_bit": words["snapped_m"]}):
+        # The recommendation is the lowest tool's (the placement sweep moves it): that tool moves, whichever
+        # is selected.
+        if not self.update({tools.run_key(self.case, "oscillator.distance_from_bit"): words["snapped_m"]}):
             return False
         self.notify("success", f"Tool moved to the recommended placement, at the nearest connection: "
                                f"{words['snapped']['text']}. Press Run for the WOB comparison there.")
@@ -403,11 +492,13 @@ class Session(param.Parameterized):
         c = self.result_cases.get(name)
         if c is None:
             return False
-        # A sweep holds for any value of the key it varies (the placement sweep for any tool position).
+        # A sweep holds for any value of the key it varies (the placement sweep for any tool position; with
+        # several tools, the lowest tool's, which it moves).
         varied = getattr(getattr(self, name, None), "key", None)
-        return simulated_key(c, ignore=varied) != simulated_key(self.case, ignore=varied)
+        return (simulated_key(c, ignore=varied and tools.run_key(c, varied))
+                != simulated_key(self.case, ignore=varied and tools.run_key(self.case, varied)))
 
-    def stale_changes(self, names=("detf", "placement", "sweep")) -> list[str]:
+    def stale_changes(self, names=("detf", "placement", "sweep", "shares")) -> list[str]:
         """What differs between the current inputs and those of the results `names` (the first stale one), in
         the driller's words and the display units: ['Slide WOB (target) 13.49 → 16 klbf', 'the survey'];
         [] if none is stale."""
@@ -416,15 +507,25 @@ class Session(param.Parameterized):
             return []
         old, varied = self.result_cases[stale], getattr(getattr(self, stale), "key", None)
         out = []
+        n_old, n_new = tools.count(old), tools.count(self.case)
+        if n_old != n_new:
+            out.append(f"the tools ({n_old} → {n_new})")
         for key, (text, dim, _) in QUANTITIES.items():
-            if key == varied:
-                continue
-            try:
-                a, b = value_of(old, key), value_of(self.case, key)
-            except (KeyError, IndexError, TypeError):
-                continue
-            if a != b:
-                out.append(f"{text} {shown_value(a, dim, self.units, key)} → {shown_value(b, dim, self.units, key)}")
+            # A tool input: once per tool (with several, named 'Tool 2: Distance from bit'); the varied key is
+            # the lowest tool's.
+            per_tool = key.startswith(tools.PREFIX) and n_old == n_new
+            for i in range(n_new if per_tool else 1):
+                ka, kb = (tools.case_key(old, key, i), tools.case_key(self.case, key, i)) if per_tool else (key, key)
+                if varied is not None and kb == tools.run_key(self.case, varied):
+                    continue
+                try:
+                    a, b = value_of(old, ka), value_of(self.case, kb)
+                except (KeyError, IndexError, TypeError):
+                    continue
+                if a != b:
+                    who = f"Tool {i + 1}: " if per_tool and n_new > 1 else ""
+                    out.append(f"{who}{text} {shown_value(a, dim, self.units, key)} → "
+                               f"{shown_value(b, dim, self.units, key)}")
         for part, words in (("survey", "the survey"), ("string", "the string")):
             if simulated_key(old, part) != simulated_key(self.case, part):
                 out.append(words)
@@ -442,6 +543,10 @@ def simulated_key(case: Case, part: str | None = None, ignore: str | None = None
         section, name = ignore.split(".", 1)
         if isinstance(doc.get(section), dict):
             doc[section] = {k: v for k, v in doc[section].items() if k != name}
+        elif isinstance(doc.get(section), list) and tools.index_of(ignore) is not None:  # oscillators.<i>.<x>
+            i, name = tools.index_of(ignore), name.split(".", 1)[1]
+            doc[section] = [{k: v for k, v in item.items() if k != name} if j == i else item
+                            for j, item in enumerate(doc[section])]
     return canonical_json(doc if part is None else doc.get(part))
 
 
@@ -457,7 +562,7 @@ def _provenance(case: Case, fallback: str) -> tuple[str, list]:
 
 def read_case_upload(data: bytes, filename: str):
     """An uploaded case file read and checked, touching no session: (Case, study set-up or None), or
-    InputError saying why it is not opened (no JSON, no oscillator block, a bad study block, a bad case).
+    InputError saying why it is not opened (no JSON, no tool, a bad study block, a bad case).
     Safe to run in a worker thread; `Session.load_case_bytes` applies it."""
     from engine.case import NO_FILES, case_json
 
@@ -468,14 +573,8 @@ def read_case_upload(data: bytes, filename: str):
         raise InputError(f"not a JSON case file ({reason})") from None
     setup = None
     if isinstance(doc, dict):
-        if "oscillators" in doc and "oscillator" not in doc:
-            # Several tools: the dashboard edits and runs one tool (its Design map tab maps a pair of that tool).
-            n = len(doc["oscillators"]) if isinstance(doc["oscillators"], list) else "several"
-            raise InputError(f"it has {n} tools (an `oscillators` list), and the dashboard runs one tool; run the "
-                             "set with the command line (`detf simulate`, and `detf map --x "
-                             "oscillators.0.distance_from_bit=... --y spacing=...` for a pair), or map a pair of "
-                             "one tool on the Design map tab.")
-        if "oscillator" not in doc:
+        # One tool (`oscillator`) or several (`oscillators`, edited one at a time on the Oscillator tab).
+        if "oscillator" not in doc and "oscillators" not in doc:
             raise InputError("it has no oscillator block, and the dashboard places a tool (the command line runs "
                              "`detf td` on it).")
         doc = dict(doc)

@@ -22,7 +22,10 @@ def detf_key(case: Case):
 
 def sweep_key(case: Case, key: str, values, series):
     """The cache key of a sweep of `key` over `values` (SI), with an optional series (key, SI values)."""
+    from dashboard.tools import run_key
+
     # The swept key's own value in the case does not matter: hash the case with it set to the first value.
+    key = run_key(case, key)  # with several tools, the lowest tool's (what the run moves)
     base = case.with_value(key, values[0]).key
     s = None if series is None else (series[0], tuple(float(v) for v in series[1]))
     return ("sweep", base, key, tuple(float(v) for v in values), s)
@@ -75,8 +78,13 @@ def run_sweep(case: Case, key: str, values, series=None, progress=None, cancel=N
 def run_sweeps(case: Case, specs, progress=None, cancel=None, workers: int = 1, on_result=None) -> dict:
     """Several DETF sweeps, each cached, the ones not cached through ONE pool of workers (`study.sweeps`: the
     shorter sweep does not leave a core idle while the longer finishes). specs: (name, key, values, series);
-    returns {name: Sweep}. progress(done, total) in simulated seconds; on_result(name, row) as points finish."""
+    returns {name: Sweep}. progress(done, total) in simulated seconds; on_result(name, row) as points finish.
+    With several tools a tool input's key sweeps the lowest tool (`tools.for_run`), and each Sweep keeps the
+    input's key, as the views name it."""
+    from dashboard.tools import for_run
+
     case = numbers_only(case)
+    specs, asked = for_run(case, specs)
     out, todo = {}, []
     for name, key, values, series in specs:
         hit = RESULTS.get(sweep_key(case, key, values, series))
@@ -96,7 +104,7 @@ def run_sweeps(case: Case, specs, progress=None, cancel=None, workers: int = 1, 
         for (name, key, values, series), result in zip(todo, done):
             RESULTS.put(sweep_key(case, key, values, series), result)
             out[name] = result
-    return {name: out[name] for name, *_ in specs}
+    return {name: asked(name, out[name]) for name, *_ in specs}
 
 
 @dataclass
@@ -130,6 +138,32 @@ def stoppable(progress, cancel):
         LOOP_BEAT.give_way()
         progress(done, total, text)
     return report
+
+
+def run_shares(case: Case, progress=None, cancel=None) -> study.ToolShares:
+    """What each tool of a set adds (`study.tool_shares`: a run of the set without each tool), cached; the set's
+    DETF comes from `run_detf` (cached: the job before it made it)."""
+    case = numbers_only(case)
+    k = ("shares", case.key)
+    hit = RESULTS.get(k)
+    if hit is not None:
+        return hit
+    d = run_detf(case, cancel=cancel)
+    seconds = len(case.oscillators) * study.expected_duration(case)
+    shares = study.tool_shares(case, d.tool, d.baseline, cancel=cancel,
+                               progress=None if progress is None else (lambda f: progress(f * seconds, seconds)))
+    RESULTS.put(k, shares)
+    return shares
+
+
+def shares_jobs(case: Case) -> list:
+    """[the job of what each tool adds] for a case with several tools, else []."""
+    if len(case.oscillators) < 2:
+        return []
+    runs = 0 if ("shares", numbers_only(case).key) in RESULTS else len(case.oscillators)
+    return [Job("What each tool adds (the set without each tool)", "shares",
+                lambda progress, cancel: run_shares(case, progress, cancel), runs,
+                seconds=runs * study.expected_duration(case))]
 
 
 def detf_job(case: Case) -> Job:
