@@ -21,11 +21,9 @@ def cmd_pressure(args, out: Output):
     q = None if args.flow_rate is None else to_si(number_or_text(args.flow_rate), "flow_rate", "--flow-rate")
     b = pressure.budget(case, q)
     window = pressure.flow_window(case)
-    frequency = None
-    if case.oscillator is not None and q is not None and case.tool is not None and case.tool.flow_rate:
-        derived = case.tool.sources.get("frequency", "").startswith("hydraulics")
-        frequency = case.oscillator.frequency * (q / case.tool.flow_rate if derived else 1.0)
-    warnings = list(b.warnings) + pressure.window_warnings(window) + mwd.mwd_warnings(case, frequency)
+    # At --flow-rate every tool whose frequency follows the flow (its hydraulics) pulses at that rate's
+    # frequency for the MWD check (mwd.tool_frequencies), not only the lowest tool.
+    warnings = list(b.warnings) + pressure.window_warnings(window) + mwd.mwd_warnings(case, flow_rate=q)
     for w in warnings:
         say(f"warning: {w}")
     p, f, L = "pump_pressure", "flow_rate", "length"

@@ -122,3 +122,26 @@ def test_hostile_values_of_the_new_keys_exit_0_or_2():
         else:
             json.loads(out.getvalue())
     check()
+
+
+def test_flow_rate_rescales_every_tools_frequency_for_the_mwd_check():
+    """Two catalogue tools following the flow (15.2 Hz at the case's 30 L/s): at --flow-rate 20L/s both pulse
+    at 10.1 Hz, inside a 9-11 Hz MWD band, so each tool gets its own band warning (before, only the lowest
+    tool's frequency was rescaled and the upper tool was checked at 15.2 Hz, outside the band)."""
+    from conftest import REPO
+
+    tools = []
+    for i in (0, 1):
+        tools += ["--set", f"oscillators.{i}.catalogue=osc-675", "--set", f"oscillators.{i}.frequency=none",
+                  "--set", f"oscillators.{i}.force_amplitude=none"]
+    args = ("pressure", REPO / "data" / "cases" / "study_two_tools.json", *tools,
+            "--set", "mwd.pulse_frequency_band=9:11Hz")
+    r = detf(*args, "--flow-rate", "20L/s")
+    assert r.returncode == 0, r.stderr
+    band = [w for w in json.loads(r.stdout)["warnings"] if "telemetry band" in w]
+    assert len(band) == 2 and any(w.startswith("oscillators[0]") for w in band) \
+        and any(w.startswith("oscillators[1]") for w in band), band
+    assert all("10.1 Hz" in w for w in band), band
+    r = detf(*args)  # at the case's 30 L/s neither tool (15.2 Hz, harmonics 30.4 and 45.6 Hz) is in the band
+    assert r.returncode == 0, r.stderr
+    assert not [w for w in json.loads(r.stdout)["warnings"] if "telemetry band" in w]
