@@ -18,7 +18,7 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from dashboard import budget
+from dashboard import budget, tools
 from dashboard import units as U
 from dashboard.plots.results import placement, static_profile, sweep_curve, wob_series
 from dashboard.plots.well import string_diagram, trajectory_frame, trajectory_plots
@@ -76,7 +76,7 @@ def figure(name: str, session, backend: str = "bokeh"):
     if name == "profile":
         td, c = _profile_of(session)
         return static_profile(td, system, backend, casing_shoe=c.hole.casing_shoe,
-                              tool_md=c.bit_depth - c.oscillator.distance_from_bit)
+                              tool_md=[c.bit_depth - o.distance_from_bit for o in c.oscillators])
     if name == "trajectory":
         plan, section, dls = trajectory_plots(session.trajectory, system, backend,
                                               azimuth=getattr(session, "vs_azimuth", None),
@@ -87,7 +87,7 @@ def figure(name: str, session, backend: str = "bokeh"):
     if name == "string":
         from engine import study
         return string_diagram(study.segments_of(case, True), system, backend,
-                              case.oscillator.distance_from_bit)
+                              [o.distance_from_bit for o in case.oscillators])
     if name == "pressure":
         return budget.plot(case, system, backend)
     raise InputError(f"unknown plot {name!r} (one of {', '.join(PLOTS)})")
@@ -352,8 +352,18 @@ def _tool_and_td_html(session, calibration=None) -> str:
             spans = [f"{state} MD {U.shown(a, 'length', s)}–{U.shown(b, 'length', s)}" for a, b, state in td.intervals]
             td_rows.append(("Buckled intervals", "; ".join(spans) or "none"))
     table = lambda rs: "".join(f"<tr><td>{esc(a)}</td><td>{esc(b)}</td></tr>" for a, b in rs)  # noqa: E731
-    return (f"<div class='cols'><section><h2>The tool as it runs</h2><table>{table(rows)}</table></section>"
-            f"<section><h2>Torque &amp; drag (static, soft string)</h2><table>{table(td_rows)}</table></section></div>")
+    td_html = f"<section><h2>Torque &amp; drag (static, soft string)</h2><table>{table(td_rows)}</table></section>"
+    if tools.count(case) > 1:  # several tools: a row each (tools.frame), the T&D below
+        df = tools.frame(session)
+        head = "".join(f"<th>{esc(c)}</th>" for c in df.columns)
+        body = "".join("<tr>" + "".join(f"<td>{esc(str(v))}</td>" for v in r) + "</tr>"
+                       for r in df.itertuples(index=False))
+        adds = ("" if df.iloc[:, -1].astype(bool).all() else
+                "<p class='muted'>What each tool adds: press Run (a run of the set without each tool).</p>")
+        return (f"<section><h2>The tools as they run ({tools.count(case)} tools, "
+                f"{esc(U.shown(case.mud.flow_rate, 'flow_rate', s))})</h2><table class='tools'><tr>{head}</tr>"
+                f"{body}</table>{adds}</section>{td_html}")
+    return f"<div class='cols'><section><h2>The tool as it runs</h2><table>{table(rows)}</table></section>{td_html}</div>"
 
 
 def report_html(session, calibration=None) -> bytes:
@@ -370,6 +380,12 @@ def report_html(session, calibration=None) -> bytes:
     fu = U.label("force", s)
     traj = session.trajectory
     where = f"Oscillator (lower end) {study.placement_words(case, s)['text']}."  # the engine's words, our units
+    if tools.count(case) > 1:  # the placement words are the lowest tool's: say which, and where the others are
+        low = tools.lowest(case)
+        where = (f"Lowest tool ({tools.word(low)}, lower end) {study.placement_words(case, s)['text']}. "
+                 + "; ".join(tools.name(case, i, s) for i in range(tools.count(case))) + ".")
+    at = ("tools " + ", ".join(U.shown(o.distance_from_bit, 'length', s) for o in case.oscillators)
+          if tools.count(case) > 1 else f"tool {U.shown(case.oscillator.distance_from_bit, 'length', s)}")
     rec_html = "<p class='muted'>No placement sweep yet: press Run in the dashboard.</p>"
     placement_fig = wob_fig = "<p class='muted'>not run</p>"
     if session.placement is not None:
@@ -405,7 +421,11 @@ def report_html(session, calibration=None) -> bytes:
         if key.startswith("numerics.") and key not in ("numerics.duration", "numerics.element_length",
                                                        "numerics.bit_model"):
             continue
-        inputs.append(f"<tr><td>{esc(text)}</td><td>{esc(_fmt(value_of(case, key), dim, s, key))}</td></tr>")
+        n = tools.count(case) if key.startswith(tools.PREFIX) else 1  # a tool input once per tool (several)
+        for i in range(n):
+            label = f"Tool {i + 1}: {text}" if n > 1 else text
+            value = value_of(case, tools.case_key(case, key, i))
+            inputs.append(f"<tr><td>{esc(label)}</td><td>{esc(_fmt(value, dim, s, key))}</td></tr>")
     half = (len(inputs) + 1) // 2
     string_df = string_frame(case, s)
     string_rows = "".join(
@@ -414,8 +434,9 @@ def report_html(session, calibration=None) -> bytes:
         for row in string_df.itertuples(index=False))
     string_head = "".join(f"<th>{esc(c)}</th>" for c in string_df.columns)
     survey_notes = list(dict.fromkeys(list(getattr(session, "survey_notes", [])) + list(traj.notes)))
-    notes = [n for n in dict.fromkeys(list(case.notes) + (list(session.placement.notes) if session.placement else [])
-                                      + budget.notes(case, s)) if n not in survey_notes]
+    notes = [tools.in_words(n) for n in dict.fromkeys(list(case.notes) + (list(session.placement.notes)
+                                                                          if session.placement else [])
+                                                       + budget.notes(case, s)) if n not in survey_notes]
     last = float(case.survey.md[-1])
     ext = case.bit_depth - last
     survey_text = (f"{esc(getattr(session, 'survey_source', '') or 'case file')}: {len(case.survey.md)} stations to "
@@ -448,7 +469,7 @@ def report_html(session, calibration=None) -> bytes:
 hookload held constant).</p>
 <section><h2>Recommendation</h2>{rec_html}<p>{esc(where)}</p></section>
 <section><h2>DETF versus placement</h2>{placement_fig}</section>
-<section><h2>WOB with and without the tool (tool {U.shown(case.oscillator.distance_from_bit, 'length', s)} from the bit)</h2>
+<section><h2>WOB with and without the tool ({at} from the bit)</h2>
 {wob_fig}{wob_rows}</section>
 {_tool_and_td_html(session, calibration)}
 {budget.report_html(case, s, _figure)}

@@ -197,3 +197,45 @@ def for_run(case, specs) -> tuple[list, object]:
             notes = notes + (f"{word(lowest(case))} at {gone} would overlap another tool: left out of the sweep",)
         return replace(sweep, key=asked_keys[name], notes=notes)
     return out, asked
+
+
+def frame(session):
+    """One row per tool of the session's case, in display units (the report's tool table): its name and catalogue
+    tool, distance from the bit, MD and inclination of its lower end, force, frequency, mean pressure drop (the
+    pressure budget's term: the catalogue's figure, or its typical one) and what it adds over the set without it
+    (the last Run's `Session.shares`, when it was made for these inputs; '' otherwise)."""
+    import pandas as pd
+
+    from dashboard.budget import of as budget_of
+    from engine.errors import InputError
+
+    case, system = session.case, session.units
+    try:
+        drops = [t.pressure for t in budget_of(case).terms if t.kind == "tool"]
+    except InputError:
+        drops = []
+    shares = getattr(session, "shares", None)
+    fresh = (shares is not None and len(shares.without) == count(case) > 1
+             and not session.is_stale("shares") and "shares" in session.result_cases)
+    traj = session.trajectory
+    rows = []
+    for i, (osc, t) in enumerate(zip(case.oscillators, case.tools)):
+        md = case.bit_depth - osc.distance_from_bit
+        inc = float(np.interp(md, traj.md, traj.inc_deg)) if traj is not None else float("nan")
+        drop = t.mean_pressure_drop if t.mean_pressure_drop is not None else (drops[i] if i < len(drops) else None)
+        adds = ""
+        if fresh:
+            from dashboard.sentences import pm
+            adds = pm(shares.adds(i), shares.adds_error(i), "force", system)
+        rows.append({"tool": (f"Tool {i + 1}" + (f" ({position_word(case, i)})" if count(case) > 1 else "")),
+                     "catalogue": t.catalogue_name or "as given (no catalogue tool)",
+                     U.with_unit("distance from bit", "length", system): U.shown(osc.distance_from_bit, "length",
+                                                                                 system).split()[0],
+                     U.with_unit("MD", "length", system): U.shown(md, "length", system).split()[0],
+                     "inclination (deg)": f"{inc:.1f}",
+                     U.with_unit("force", "force", system): U.shown(t.force_amplitude, "force", system).split()[0],
+                     "frequency (Hz)": U.shown(t.frequency, "frequency", system).split()[0],
+                     U.with_unit("mean pressure drop", "pump_pressure", system):
+                         "" if drop is None else U.shown(drop, "pump_pressure", system).split()[0],
+                     "adds (over the set without it)": adds})
+    return pd.DataFrame(rows)

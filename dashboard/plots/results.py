@@ -107,7 +107,8 @@ def sweep_curve(sweep, system="si", backend="bokeh", framewise=True):
 
 
 def static_profile(td, system="si", backend="bokeh", framewise=True, casing_shoe=None, tool_md=None):
-    """Tension and contact force along MD (static slack-off at the target WOB), sharing the MD axis."""
+    """Tension and contact force along MD (static slack-off at the target WOB), sharing the MD axis.
+    `tool_md`: the tool's MD (m), or a list of every tool's (several tools: a marker each)."""
     lu, fu, wu = U.label("length", system), U.label("force", system), U.label("force_per_length", system)
     md = hv.Dimension("md", label="MD", unit=lu)
     if td is None:
@@ -122,8 +123,8 @@ def static_profile(td, system="si", backend="bokeh", framewise=True, casing_shoe
     marks = []
     if casing_shoe is not None:
         marks.append(vline(casing_shoe * fl, backend, GREY, "dashed"))
-    if tool_md is not None:
-        marks.append(vline(tool_md * fl, backend, TOOL, "dashdot"))
+    for md_tool in ([] if tool_md is None else tool_md if isinstance(tool_md, (list, tuple)) else [tool_md]):
+        marks.append(vline(md_tool * fl, backend, TOOL, "dashdot"))
     hook = td.hookload * ff
     # The MD range set by each frame: in the page's linked layout a new frame's data did not move the shared
     # axis (it kept 0-4134 m after the bit moved to 2691 m).

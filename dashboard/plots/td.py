@@ -43,8 +43,8 @@ def buckling_profile(td, system="si", backend="bokeh", tool_md=None, casing_shoe
         hv.HLine(0).opts(**line_options(backend, GREY, "dotted", 1)),
         vline(td.md[-1] * fl, backend, "black", "solid", 2),
     ]
-    if tool_md is not None:
-        parts.append(vline(tool_md * fl, backend, TOOL, "dashdot", 2))
+    for md_tool in ([] if tool_md is None else tool_md if isinstance(tool_md, (list, tuple)) else [tool_md]):
+        parts.append(vline(md_tool * fl, backend, TOOL, "dashdot", 2))  # every tool (a list with several)
     if casing_shoe is not None:
         parts.append(vline(casing_shoe * fl, backend, GREY, "dashed"))
     lengths = td.buckled_lengths

@@ -78,8 +78,9 @@ def trajectory_plots(traj, system="si", backend="bokeh", azimuth=None, bit_depth
 def string_diagram(segments, system="si", backend="bokeh", osc_distance=None, framewise=True):
     """The string laid out from the bit (x = distance from bit), one band per component as wide as its OD (in
     the display unit of a pipe size), coloured by its kind (the same colour whatever the rows' order), with a
-    legend of the kinds and the oscillator's position marked. Zoom in near the bit: the BHA is short beside
-    the drill pipe."""
+    legend of the kinds and the oscillator's position marked (`osc_distance`, m from the bit: one tool's, or a
+    list of every tool's, each marked and named 'tool 2 276 m from bit'). Zoom in near the bit: the BHA is short
+    beside the drill pipe."""
     lu, du = U.label("length", system), U.label("diameter", system)
     fl = U.factor("length", system)
     rects, kinds = [], []
@@ -102,12 +103,16 @@ def string_diagram(segments, system="si", backend="bokeh", osc_distance=None, fr
                                label=k).opts(color=colors[k], edgecolor="white", backend="matplotlib")
                  for k in kinds]
     half = max(r[3] for r in rects) * 1.35  # room above the widest part for the oscillator's label
-    if osc_distance is not None:
-        parts.append(vline(osc_distance * fl, backend, TOOL, "solid", 2, 0.9))
-        parts.append(text_at(osc_distance * fl, half * 0.95, f" oscillator {osc_distance * fl:.0f} {lu} from bit",
+    many = isinstance(osc_distance, (list, tuple))
+    distances = list(osc_distance) if many else [] if osc_distance is None else [osc_distance]
+    for i, d in enumerate(distances):
+        name = f"tool {i + 1}" if many and len(distances) > 1 else "oscillator"
+        parts.append(vline(d * fl, backend, TOOL, "solid", 2, 0.9))
+        # Several tools: labels one under the other, so tools ¼λ apart do not write over each other.
+        parts.append(text_at(d * fl, half * (0.95 - 0.2 * i), f" {name} {d * fl:.0f} {lu} from bit",
                              backend, color=TOOL, size=10, valign="top"))
     top = segments[-1].top * fl
-    view = min(top, max(600 * fl, (osc_distance or 0) * fl * 2.0))
+    view = min(top, max(600 * fl, max(distances, default=0) * fl * 2.0))
     return hv.Overlay(parts).opts(**options(
         backend, dict(title="String from the bit up (zoom/pan along the string)", ylabel=f"OD ({du})",
                       xlim=(-0.01 * view, view), ylim=(-half, half)),

@@ -57,7 +57,7 @@ class OscillatorView(QuantityForm):
         self.tool_pick.param.watch(lambda e: self.pick_tool(e.new), "value")
         self._tool = Text(self._tool_text(), margin=(0, 10), styles={"font-size": "0.9em"})
         # Several tools: which one the inputs edit, and adding or removing one.
-        self.tool_select = pn.widgets.Select(name="Tool to edit", options=self._tool_names(), value=session.selected,
+        self.tool_select = pn.widgets.Select(label="Tool to edit", options=self._tool_names(), value=session.selected,
                                              visible=tools.count(session.case) > 1, css_classes=["detf-tool-select"])
         self.tool_select.param.watch(lambda e: e.new is not None and session.select_tool(e.new), "value")
         self.add_button = pn.widgets.Button(label="Add a tool", width=120, css_classes=["detf-add-tool"],

@@ -64,7 +64,7 @@ class ResultsView(pn.viewable.Viewer):
                                                           "nearest connection", css_classes=["detf-apply-rec"])
         self.apply_button.on_click(lambda e: session.apply_recommended())
         self._refresh()
-        session.param.watch(self._refresh, ["detf", "placement", "units", "case"])
+        session.param.watch(self._refresh, ["detf", "placement", "shares", "units", "case"])
         if runner is not None:
             runner.param.watch(self._refresh, ["partial"])
 
@@ -82,6 +82,17 @@ class ResultsView(pn.viewable.Viewer):
         lines = []
         if detf is not None:
             lines.append(sentences.detf_line(detf, detf_case, system))
+            shares = _partial(self.runner, "shares") or s.shares
+            if detf_case is not None and len(detf_case.oscillators) > 1:
+                if shares is not None and (s.result_cases.get("shares") is detf_case or
+                                           _partial(self.runner, "shares") is not None):
+                    each = sentences.shares_lines(shares, detf_case, system)
+                    lines.append("**What each tool adds** (over the set without it; the shares need not sum to "
+                                 "the set's DETF: the tools interact through the string):\n\n"
+                                 + "\n".join(f"- {t}" for t in each))
+                else:
+                    lines.append("*What each tool adds: comes after the WOB comparison (a run of the set "
+                                 "without each tool).*")
         if placement is not None and placement.recommendation:
             head, text = sentences.recommendation(placement.recommendation, system, placement)
             lines.append(f"**{head}.** {text}")
@@ -90,7 +101,7 @@ class ResultsView(pn.viewable.Viewer):
                 lines.append(f"There the tool's lower end is {words['text']}; **Apply recommended** puts it at "
                              f"that connection ({sentences.q(words['snapped_m'], 'length', system, '.1f')} from "
                              "the bit).")
-        changes = s.stale_changes(("detf", "placement"))
+        changes = s.stale_changes(("detf", "placement", "shares"))
         if changes:
             lines.append(f"*The inputs changed since this run ({plain('; '.join(changes))}): press Run to update "
                          "(the report and the results exports say so too).*")
@@ -267,7 +278,7 @@ class ProfileView(pn.viewable.Viewer):
         s = self.session
         c = s.profile_case or s.case  # the case the profile belongs to: its marker and shoe, never another's
         return {"td": s.profile, "system": s.units, "casing_shoe": c.hole.casing_shoe,
-                "tool_md": c.bit_depth - c.oscillator.distance_from_bit}
+                "tool_md": [c.bit_depth - o.distance_from_bit for o in c.oscillators]}  # every tool marked
 
     def _refresh(self, *events):
         p = self._payload()

@@ -245,7 +245,7 @@ class StringView(pn.viewable.Viewer):
 
         case = self.session.case
         return {"segments": study.segments_of(case, True), "system": self.session.units,
-                "osc_distance": case.oscillator.distance_from_bit}
+                "osc_distance": [o.distance_from_bit for o in case.oscillators]}  # every tool marked
 
     def _totals(self) -> str:
         from engine import study

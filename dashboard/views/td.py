@@ -38,8 +38,7 @@ def in_display_units(text: str, system: str) -> str:
 
 
 def _tool_md(case):
-    osc = getattr(case, "oscillator", None)
-    return None if osc is None else case.bit_depth - osc.distance_from_bit
+    return [case.bit_depth - o.distance_from_bit for o in getattr(case, "oscillators", ())] or None  # every tool
 
 
 # A fit's evaluations are not known before it ends: the bar assumes five Gauss-Newton iterations (what sound fits
