@@ -102,13 +102,21 @@ class TorqueDrag:
         return float(np.min(self.helical_load + self.tension))
 
 
-def _grid(bit_depth, breaks, max_step):
-    pts = np.unique(np.concatenate([[0.0, bit_depth], [b for b in breaks if 0.0 < b < bit_depth]]))
-    out = [pts[:1]]
-    for a, b in zip(pts[:-1], pts[1:]):
-        n = max(1, int(np.ceil((b - a) / max_step - 1e-9)))
-        out.append(np.linspace(a, b, n + 1)[1:])
-    return np.concatenate(out)
+def grid_points(bit_depth, breaks, max_step):
+    """Grid points from 0 to bit_depth (m): every break inside, and each interval between them cut into equal
+    steps of at most max_step. The points are those of np.linspace(a, b, n + 1) on each interval (a + i × step,
+    its end b exactly), made for all intervals at once (a loop of linspace calls was a third of a build)."""
+    breaks = np.asarray(breaks, dtype=float)
+    pts = np.unique(np.concatenate([[0.0, bit_depth], breaks[(breaks > 0.0) & (breaks < bit_depth)]]))
+    a, b = pts[:-1], pts[1:]
+    n = np.maximum(1, np.ceil((b - a) / max_step - 1e-9).astype(np.int64))
+    step = (b - a) / n
+    interval = np.repeat(np.arange(len(n)), n)
+    first = np.cumsum(n) - n  # each interval's first point in the output
+    i = (np.arange(interval.size) - first[interval] + 1).astype(float)  # 1 … n within each interval
+    out = i * step[interval] + a[interval]
+    out[np.cumsum(n) - 1] = b  # each interval's end exactly (as linspace sets it)
+    return np.concatenate([pts[:1], out])
 
 
 def soft_string(trajectory: Trajectory, bit_depth: float, segments: tuple[Segment, ...], buoyancy_factor: float,
@@ -139,7 +147,7 @@ def soft_string(trajectory: Trajectory, bit_depth: float, segments: tuple[Segmen
     point_md = [bit_depth - d for d, _ in point_forces]
     breaks = np.concatenate([trajectory.md, bit_depth - np.array([s.bottom for s in segments]), [casing_shoe],
                              point_md])
-    s = _grid(bit_depth, breaks, max_step)
+    s = grid_points(bit_depth, breaks, max_step)
     jumps = np.zeros(len(s))
     for x, (_, force) in zip(point_md, point_forces):
         jumps[int(np.argmin(np.abs(s - x)))] += force

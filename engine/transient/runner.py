@@ -24,9 +24,10 @@ mesh_points`) take the shared-mesh kernel instead (`engine.transient.shared`: th
 
 **Warm starts.** Of three or more settling tool runs of one case but for the tool's place (`_warm_key`), the
 first is the pilot: it settles from the static state, and the others start at the check point where it did,
-in lockstep with one another, from its settled tension and velocity fields mapped onto their own meshes
-(`steppers.warm_fields`), with a note; their settle blocks may start after WARM_FLOOR_SECONDS. Each run's own
-sample count starts when it starts (`Job.start`).
+in lockstep with one another, from its settled state: its shift from its static tensions and its velocities,
+taken at the same distance from the tool, on their own static states and meshes (`steppers.warm_from_state`),
+with a note; their settle blocks may start after WARM_FLOOR_SECONDS. Each run's own sample count starts when
+it starts (`Job.start`).
 
 **Run length.** With `numerics.duration` given a run has that fixed length and averages after
 `numerics.transient` (10 s by default); a request can also state a fixed length of its own
@@ -69,7 +70,7 @@ from engine.case import FIXED_TRANSIENT, canonical_json, parse_case
 from engine.transient.run import Cancelled, Run, friction_record
 from engine.transient.setup import build_model, tool_md
 from engine.transient import shared
-from engine.transient.steppers import Job, SingleRun, warm_fields
+from engine.transient.steppers import Job, SingleRun, settled_state, warm_from_state
 
 CHECK_SECONDS = 0.5  # simulated time between accuracy checks / cancel checks / progress reports
 MSER_BLOCK_SECONDS = 0.25  # block length of the means the transient detection looks at
@@ -343,17 +344,21 @@ def _pilots(jobs) -> dict:
 
 def _warm_start(pilot: Job, group, jobs: list, count: int) -> list:
     """The jobs waiting for `pilot`, made ready to start at the batch's `count`: from the pilot's settled
-    fields mapped onto each one's mesh (steppers.warm_fields) if it settled, else from their static state."""
+    state mapped onto each one's own static state and mesh (steppers.warm_from_state) if it settled, else from
+    their static state."""
     u, v, state = group.fields(pilot)
     tool = tool_md(pilot.case)[1]
+    settled = settled_state(pilot.model, pilot.static_u0, u, v, state, tool)
     for j in jobs:
         j.start = count
-        if pilot.converged:
-            u0, j.v0, j.state0 = warm_fields(pilot.model, u, v, state, j.model)
-            j.model = replace(j.model, u0=u0)
+        warm = warm_from_state(settled, j.model, tool_md(j.case)[1]) if pilot.converged else None
+        if warm is not None:
+            u0, j.v0, j.state0, phases = warm
+            j.model = replace(j.model, u0=u0, tool_phases=phases)
             j.warm_from = (f"warm started from the settled state of the run with the tool at MD {tool:.0f} m "
-                           f"(its tension and velocity fields on this run's mesh); its settle blocks may start "
-                           f"after {WARM_FLOOR_SECONDS:g} s")
+                           f"(its shift from its static tensions and its velocities, taken at the same distance "
+                           f"from the tool, on this run's own static state and mesh); its settle blocks may "
+                           f"start after {WARM_FLOOR_SECONDS:g} s")
     return jobs
 
 
@@ -372,6 +377,7 @@ def _job(index: int, request: RunRequest, case) -> Job:
     job = Job(index, case, model, request.with_tool, None, n_max, fixed, diagnostics=request.diagnostics,
               steps_per_sample=sps, snapshot_at=frozenset(min(n_max, int(round(t / si)))
                                                           for t in request.snapshot_times))
+    job.static_u0 = model.u0
     if request.with_tool and not fixed:  # a tool run settles (see the module docstring)
         job.settle = settle_block(si, model.osc_omega / (2 * math.pi))
     if fixed:

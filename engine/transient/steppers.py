@@ -53,6 +53,7 @@ class Job:
     v0: np.ndarray | None = None
     state0: np.ndarray | None = None
     warm_from: str = ""
+    static_u0: np.ndarray | None = None  # the model's static displacement (m; its u0 before a warm start)
 
     def align(self, cut: int) -> int:
         """The first sample count ≥ cut where a diagnostics job has a mark (else cut itself)."""
@@ -183,6 +184,10 @@ class SingleRun:
             j.snapshots[end * j.case.numerics.sample_interval] = {"md": m.md.copy(), "velocity": self.v.copy(),
                                                                    "tension": m.k * np.diff(self.u)}
 
+    def fields(self, job) -> tuple:
+        """(u, v, kernel state) of the run now (copies)."""
+        return self.u.copy(), self.v.copy(), self.state.copy()
+
     def _mark(self, count: int) -> None:
         self.jobs[0].marks[count] = (self.acc_fric.copy(), self.acc_slide.copy(), self.u.copy(), self.v.copy(),
                                      float(self.state[dynamics.STATE_TIME]))
@@ -194,18 +199,61 @@ class SingleRun:
         self.jobs = [j for j in self.jobs if not j.done]
 
 
-def warm_fields(pilot_model, u, v, state, model) -> tuple:
-    """A warm start for `model` from a settled run's fields (`pilot_model` with displacement u, velocity v and
-    kernel state): (u0, v0, state0) for `model`, on its own nodes. The velocity is the pilot's at the same MD
-    and the element tensions the pilot's at the element's middle (linear between the pilot's), integrated
-    down from the pilot's surface displacement through this model's own stiffnesses, so each element carries
-    the pilot's tension whatever spring (pipe or shock tool) it is here. The time and the on-bottom flag are
-    the pilot's; the bit keeps the pilot's distance to the hole bottom."""
-    tension = pilot_model.k * np.diff(u)
-    mid_p = 0.5 * (pilot_model.md[1:] + pilot_model.md[:-1])
-    mid = 0.5 * (model.md[1:] + model.md[:-1])
-    u0 = np.concatenate([[u[0]], u[0] + np.cumsum(np.interp(mid, mid_p, tension) / model.k)])
-    v0 = np.interp(model.md, pilot_model.md, v)
-    state0 = state.copy()
-    state0[dynamics.STATE_HOLE_BOTTOM] = u0[-1] + (state[dynamics.STATE_HOLE_BOTTOM] - u[-1])
-    return u0, v0, state0
+@dataclass(frozen=True, eq=False)
+class SettledState:
+    """What a settled run has moved away from its static state, to warm start other runs (`warm_from_state`).
+
+    md: node MDs (m); tension_shift: per element, the tension minus the static tension (N); surface_shift: the
+    surface node's displacement from its static one (m); velocity: per node (m/s); bit_gap: the hole bottom
+    minus the bit's displacement (m); on_bottom (1.0 / 0.0); time: the run's time (s); omegas: its tools' ω
+    (rad/s); dt: its time step (s); tool_md: MD of its (lowest) tool's bottom (m)."""
+
+    md: np.ndarray
+    tension_shift: np.ndarray
+    surface_shift: float
+    velocity: np.ndarray
+    bit_gap: float
+    on_bottom: float
+    time: float
+    omegas: np.ndarray
+    dt: float
+    tool_md: float
+
+
+def settled_state(model, static_u0, u, v, state, tool_md: float) -> SettledState:
+    """The `SettledState` of a run (`model`, whose static displacement is `static_u0`) now at displacement u,
+    velocity v and kernel state `state`; tool_md: MD of its tool's bottom (m)."""
+    return SettledState(md=model.md.copy(), tension_shift=model.k * (np.diff(u) - np.diff(static_u0)),
+                        surface_shift=float(u[0] - static_u0[0]), velocity=v.copy(),
+                        bit_gap=float(state[dynamics.STATE_HOLE_BOTTOM] - u[-1]),
+                        on_bottom=float(state[dynamics.STATE_ON_BOTTOM]), time=float(state[dynamics.STATE_TIME]),
+                        omegas=model.tool_omegas.copy(), dt=model.dt, tool_md=float(tool_md))
+
+
+def warm_from_state(settled: SettledState, model, tool_md: float):
+    """A warm start for `model` (its tool's bottom at MD `tool_md`, m) from another run's settled state:
+    (u0, v0, state0, tool phases), or None when the two cannot continue one another (other tools' frequencies
+    or another time step).
+
+    The settled run's fields are taken at the same distance from the tool, not at the same MD: what a tool
+    changes (the friction it releases, the waves it sends) moves with it, and on the study sweep (18 Hz) runs
+    warm started from the fields of a placement 25–100 m away then settled in 129–142 s in all against
+    155–178 s at the same MD (docs/model.md, "Warm starts"). Each element's tension is its own static tension
+    plus the settled run's shift from its static tension there (linear between the settled run's elements;
+    beyond its ends, its end values), integrated down from the surface node, shifted as the settled run's
+    was; each node takes the settled run's velocity there. The run starts at time 0 (with the runs it steps
+    with) and its tools' phases advance by ω × the settled run's time, so the forcing carries on where the
+    settled run's was; the bit keeps the settled run's gap to the hole bottom and its on-bottom flag."""
+    if (len(settled.omegas) != model.n_tools or not np.allclose(settled.omegas, model.tool_omegas, rtol=1e-12, atol=0)
+            or abs(settled.dt - model.dt) > 1e-12 * model.dt):
+        return None
+    offset = tool_md - settled.tool_md  # this run's MD minus the settled run's, at the same place to the tool
+    mid_s = 0.5 * (settled.md[1:] + settled.md[:-1])
+    mid = 0.5 * (model.md[1:] + model.md[:-1]) - offset
+    shift = settled.surface_shift
+    stretch = np.interp(mid, mid_s, settled.tension_shift) / model.k
+    u0 = model.u0 + np.concatenate([[shift], shift + np.cumsum(stretch)])
+    v0 = np.interp(model.md - offset, settled.md, settled.velocity)
+    state0 = np.array([0.0, settled.on_bottom, u0[-1] + settled.bit_gap, 0.0])
+    phases = np.mod(model.tool_phases + model.tool_omegas * settled.time, 2 * np.pi)
+    return u0, v0, state0, phases

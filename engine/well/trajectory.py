@@ -11,7 +11,11 @@ angle differences.
 """
 from __future__ import annotations
 
+import hashlib
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -19,6 +23,21 @@ from engine.errors import InputError
 
 DLS_WARN = np.radians(20.0) / 30.0  # rad/m; beyond 20°/30 m a survey is almost surely a typo
 SMALL_DOGLEG = 1e-7  # rad; below this an arc is a straight line to double precision
+# `Trajectory.at` keeps its last results (by the trajectory's stations and the points asked for): a study
+# builds the same well's soft string on the same grid for every sample and placement (an uncertainty study's
+# ≈ 1 100 model builds ask for ≈ 100 distinct point sets), and evaluating the arcs was half a build's time.
+AT_CACHE_ENTRIES = 256
+AT_CACHE: OrderedDict = OrderedDict()  # (stations key, points key) -> (pos, tan, curv)
+AT_LOCK = threading.Lock()
+
+
+def _digest(*arrays) -> bytes:
+    h = hashlib.blake2b(digest_size=16)
+    for a in arrays:
+        a = np.ascontiguousarray(a)
+        h.update(str((a.dtype.str, a.shape)).encode())
+        h.update(a.tobytes())
+    return h.digest()
 
 
 def wrap_azimuth_difference(d_deg):
@@ -109,14 +128,35 @@ class Trajectory:
         """Index of the survey interval (arc) containing each measured depth `s` (m)."""
         return np.clip(np.searchsorted(self.md, np.asarray(s, dtype=float), side="right") - 1, 0, len(self.md) - 2)
 
+    @cached_property
+    def stations_key(self) -> bytes:
+        """A digest of the stations (md, tangents, positions, doglegs): equal for equal trajectories."""
+        return _digest(self.md, self.tangents, self.positions, self.dogleg)
+
     def at(self, s, interval=None):
         """Position (m, NED), unit tangent and curvature vector dt/ds (1/m) at measured depths `s` (m).
 
         The curvature jumps at a station; pass `interval` (from `interval(...)` of a nearby point) to
         evaluate an end point on a given arc (a one-sided limit), as an integrator stepping along that arc
-        must. Returns three arrays of shape (len(s), 3).
+        must. Returns three arrays of shape (len(s), 3) (the caller's own: copies of the cached results of
+        the AT_CACHE_ENTRIES last distinct calls, by the stations and the points).
         """
         s = np.atleast_1d(np.asarray(s, dtype=float))
+        key = (self.stations_key, _digest(s, np.asarray(-1 if interval is None else interval)))
+        with AT_LOCK:
+            hit = AT_CACHE.get(key)
+            if hit is not None:
+                AT_CACHE.move_to_end(key)
+        if hit is None:
+            hit = self.evaluate(s, interval)
+            with AT_LOCK:
+                AT_CACHE[key] = hit
+                while len(AT_CACHE) > AT_CACHE_ENTRIES:
+                    AT_CACHE.popitem(last=False)
+        return tuple(a.copy() for a in hit)
+
+    def evaluate(self, s, interval=None):
+        """`at` without the cache (s: an array of MDs, m)."""
         md = self.md
         j = self.interval(s) if interval is None else np.asarray(interval)
         beyond = s > md[-1]

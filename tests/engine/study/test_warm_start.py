@@ -9,7 +9,7 @@ from conftest import STUDY_CASE
 from engine import study
 from engine.case import load_case
 from engine.transient import runner, setup
-from engine.transient.steppers import warm_fields
+from engine.transient.steppers import settled_state, warm_from_state
 
 PLACE = "oscillator.distance_from_bit"
 PLACEMENTS = [75.0, 125.0, 175.0, 225.0, 275.0, 325.0]
@@ -21,23 +21,36 @@ def case():
                                               "oscillator.force_amplitude": 26e3})
 
 
-def test_warm_fields_carry_the_pilots_tensions_and_velocities(case):
-    """Mapped onto a run with the tool elsewhere (another mesh), each element carries the pilot's tension at
-    its middle and each node the pilot's velocity at its MD; onto the pilot's own model, its own fields."""
-    pilot = setup.build_model(case.with_value(PLACE, 100.0), True)
-    other = setup.build_model(case.with_value(PLACE, 300.0), True)
+def test_warm_start_carries_the_pilots_shift_at_the_same_distance_from_the_tool(case):
+    """Mapped onto a run with the tool elsewhere (another mesh), each element carries its own static tension
+    plus the pilot's shift from its static tension at the same distance from the tool, and each node the
+    pilot's velocity there; onto the pilot's own model, the pilot's own fields. The run starts at time 0 with
+    its tool's phase advanced by ω × the pilot's time (the forcing carries on), the pilot's gap to the hole
+    bottom kept."""
+    pilot_case, other_case = case.with_value(PLACE, 100.0), case.with_value(PLACE, 300.0)
+    pilot = runner.planned_model(pilot_case, True)[0]  # (the time step whole steps per sample, as runs have)
+    other = runner.planned_model(other_case, True)[0]
     rng = np.random.default_rng(1)
     u = pilot.u0 + 1e-4 * np.cumsum(rng.standard_normal(pilot.n_nodes))
     v = 0.01 * rng.standard_normal(pilot.n_nodes)
     state = np.array([12.5, 1.0, u[-1] + 1e-5, 0.0])
-    u0, v0, s0 = warm_fields(pilot, u, v, state, pilot)
+    tool_p, tool_o = setup.tool_md(pilot_case)[1], setup.tool_md(other_case)[1]
+    settled = settled_state(pilot, pilot.u0, u, v, state, tool_p)
+    u0, v0, s0, phases = warm_from_state(settled, pilot, tool_p)
     assert np.allclose(u0, u, rtol=0, atol=1e-12) and np.array_equal(v0, v)
-    u1, v1, s1 = warm_fields(pilot, u, v, state, other)
+    u1, v1, s1, phases1 = warm_from_state(settled, other, tool_o)
     mid = lambda m: 0.5 * (m.md[1:] + m.md[:-1])  # noqa: E731
-    assert np.allclose(other.k * np.diff(u1), np.interp(mid(other), mid(pilot), pilot.k * np.diff(u)),
-                       rtol=1e-9, atol=1e-6)
-    assert np.allclose(v1, np.interp(other.md, pilot.md, v))
-    assert s1[0] == 12.5 and s1[2] - u1[-1] == pytest.approx(1e-5)
+    offset = tool_o - tool_p
+    shift = pilot.k * np.diff(u) - pilot.k * np.diff(pilot.u0)
+    assert np.allclose(other.k * np.diff(u1), other.k * np.diff(other.u0)
+                       + np.interp(mid(other) - offset, mid(pilot), shift), rtol=1e-9, atol=1e-6)
+    assert np.allclose(v1, np.interp(other.md - offset, pilot.md, v))
+    assert u1[0] - other.u0[0] == pytest.approx(u[0] - pilot.u0[0])
+    assert s1[0] == 0.0 and s1[1] == 1.0 and s1[2] - u1[-1] == pytest.approx(1e-5)
+    assert np.allclose(np.sin(phases1), np.sin(other.tool_omegas * 12.5 + other.tool_phases))
+    # Another frequency: no warm start.
+    assert warm_from_state(settled, runner.planned_model(other_case.with_value("oscillator.frequency", 15.0),
+                                                         True)[0], tool_o) is None
 
 
 def test_a_sweep_warm_starts_from_its_pilot(case, monkeypatch):

@@ -50,3 +50,53 @@ def test_lazy_static_profile_gives_the_same_model_bit_for_bit(study_case):
     for f in dataclasses.fields(a):
         x, y = getattr(a, f.name), getattr(b, f.name)
         assert np.array_equal(x, y) if isinstance(x, np.ndarray) else x == y, f.name
+
+
+def test_builds_of_one_well_reuse_its_arc_evaluations(study_case, monkeypatch):
+    """A second build of the same well on the same grid (another sample of an uncertainty study: another
+    friction) evaluates no arc again (`Trajectory.at` keeps its last results), and gives the model the first
+    build would have given without the cache; what `at` returns is the caller's own copy."""
+    from engine.well import trajectory
+
+    monkeypatch.setattr(trajectory, "AT_CACHE", trajectory.OrderedDict())
+    calls = []
+    real = trajectory.Trajectory.evaluate
+
+    def counted(self, s, interval=None):
+        calls.append(len(s))
+        return real(self, s, interval)
+
+    monkeypatch.setattr(trajectory.Trajectory, "evaluate", counted)
+    first = setup.build_model(study_case, True)
+    assert calls  # the first build evaluates its arcs
+    calls.clear()
+    other = study_case.with_values({"hole.friction_open": 0.4})
+    again = setup.build_model(other, True)
+    assert calls == []
+    monkeypatch.setattr(trajectory, "AT_CACHE_ENTRIES", 0)  # no cache: every call evaluates
+    monkeypatch.setattr(trajectory, "AT_CACHE", trajectory.OrderedDict())
+    fresh = setup.build_model(other, True)
+    assert calls
+    for name in ("md", "k", "mass", "load", "fric", "u0", "tension0"):
+        assert np.array_equal(getattr(again, name), getattr(fresh, name)), name
+    assert not np.array_equal(first.fric, again.fric)  # (the friction did change)
+    traj = setup.trajectory_of(study_case)
+    pos, tan, curv = traj.at(np.array([500.0, 1500.0]))
+    tan[:] = 0.0
+    assert np.all(np.linalg.norm(traj.at(np.array([500.0, 1500.0]))[1], axis=1) > 0.99)
+
+
+def test_grid_is_linspace_on_every_interval():
+    """The soft string's grid (made for all intervals at once) is bit for bit the points of np.linspace on
+    each interval between the breaks, ends included."""
+    from engine.td.softstring import grid_points as grid
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        depth = rng.uniform(100.0, 6000.0)
+        breaks = np.concatenate([rng.uniform(-10.0, depth + 10.0, rng.integers(0, 200)), [0.0, depth]])
+        step = float(rng.choice([1.0, 0.5, 1.87, 0.01 + rng.random()]))
+        pts = np.unique(np.concatenate([[0.0, depth], breaks[(breaks > 0) & (breaks < depth)]]))
+        ref = np.concatenate([pts[:1]] + [np.linspace(a, b, max(1, int(np.ceil((b - a) / step - 1e-9))) + 1)[1:]
+                                          for a, b in zip(pts[:-1], pts[1:])])
+        assert np.array_equal(grid(depth, breaks, step), ref)
