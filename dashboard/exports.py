@@ -76,7 +76,7 @@ def figure(name: str, session, backend: str = "bokeh"):
     if name == "profile":
         td, c = _profile_of(session)
         return static_profile(td, system, backend, casing_shoe=c.hole.casing_shoe,
-                              tool_md=[c.bit_depth - o.distance_from_bit for o in c.oscillators])
+                              tool_md=tools.marks(c, "md"))
     if name == "trajectory":
         plan, section, dls = trajectory_plots(session.trajectory, system, backend,
                                               azimuth=getattr(session, "vs_azimuth", None),
@@ -87,7 +87,7 @@ def figure(name: str, session, backend: str = "bokeh"):
     if name == "string":
         from engine import study
         return string_diagram(study.segments_of(case, True), system, backend,
-                              [o.distance_from_bit for o in case.oscillators])
+                              tools.marks(case))
     if name == "pressure":
         return budget.plot(case, system, backend)
     raise InputError(f"unknown plot {name!r} (one of {', '.join(PLOTS)})")
@@ -396,6 +396,9 @@ def report_html(session, calibration=None) -> bytes:
             there = ("" if words is None else
                      f"<br><b>There the tool's lower end is {esc(words['text'])}</b>; set at the connection: "
                      f"{esc(words['snapped']['text'])}.")
+            if tools.count(case) > 1:  # the sweep moved the lowest tool
+                there += (f"<br>With {tools.count(case)} tools the placement sweep moves the lowest, "
+                          f"{tools.word(tools.lowest(case))}; the others stay where they are.")
             rec_html = f"<div class='rec'><b>{esc(head)}</b>.<br><span>{esc(text)}</span>{there}</div>"
         placement_fig = _figure(placement(session.placement, s, "matplotlib",
                                           current=case.oscillator.distance_from_bit))

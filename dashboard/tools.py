@@ -239,3 +239,12 @@ def frame(session):
                          "" if drop is None else U.shown(drop, "pump_pressure", system).split()[0],
                      "adds (over the set without it)": adds})
     return pd.DataFrame(rows)
+
+
+def marks(case, along: str = "distance"):
+    """Where the plots mark the tools: `along` 'distance' (m from the bit) or 'md' (m of measured depth). One
+    tool: its value (a float, as before several tools); several: a list, one per tool in the case's order; no
+    tool: None."""
+    values = [o.distance_from_bit if along == "distance" else case.bit_depth - o.distance_from_bit
+              for o in case.oscillators]
+    return None if not values else values[0] if len(values) == 1 else values

@@ -9,7 +9,7 @@ from __future__ import annotations
 import holoviews as hv
 import panel as pn
 
-from dashboard import sentences
+from dashboard import sentences, tools
 from dashboard.common import ExportBar, Text, framewise
 from dashboard.text import plain
 from dashboard.plots import bokeh_figures
@@ -96,6 +96,9 @@ class ResultsView(pn.viewable.Viewer):
         if placement is not None and placement.recommendation:
             head, text = sentences.recommendation(placement.recommendation, system, placement)
             lines.append(f"**{head}.** {text}")
+            if tools.count(s.case) > 1:  # the sweep moved the lowest tool, the others where the case has them
+                lines.append(f"*With {tools.count(s.case)} tools the placement sweep moves the lowest, "
+                             f"{tools.word(tools.lowest(s.case))}; the others stay where they are.*")
             words = self._recommended(placement)
             if words is not None:
                 lines.append(f"There the tool's lower end is {words['text']}; **Apply recommended** puts it at "
@@ -278,7 +281,7 @@ class ProfileView(pn.viewable.Viewer):
         s = self.session
         c = s.profile_case or s.case  # the case the profile belongs to: its marker and shoe, never another's
         return {"td": s.profile, "system": s.units, "casing_shoe": c.hole.casing_shoe,
-                "tool_md": [c.bit_depth - o.distance_from_bit for o in c.oscillators]}  # every tool marked
+                "tool_md": tools.marks(c, "md")}  # every tool marked (a list with several)
 
     def _refresh(self, *events):
         p = self._payload()

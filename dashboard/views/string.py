@@ -244,8 +244,10 @@ class StringView(pn.viewable.Viewer):
         from engine import study
 
         case = self.session.case
+        from dashboard import tools
+
         return {"segments": study.segments_of(case, True), "system": self.session.units,
-                "osc_distance": [o.distance_from_bit for o in case.oscillators]}  # every tool marked
+                "osc_distance": tools.marks(case)}  # every tool marked (a list with several)
 
     def _totals(self) -> str:
         from engine import study

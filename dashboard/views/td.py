@@ -38,7 +38,9 @@ def in_display_units(text: str, system: str) -> str:
 
 
 def _tool_md(case):
-    return [case.bit_depth - o.distance_from_bit for o in getattr(case, "oscillators", ())] or None  # every tool
+    from dashboard.tools import marks
+
+    return marks(case, "md")  # every tool (a list with several)
 
 
 # A fit's evaluations are not known before it ends: the bar assumes five Gauss-Newton iterations (what sound fits
