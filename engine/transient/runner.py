@@ -23,8 +23,8 @@ cases differ only in the tool (a sweep's tool runs given the union of their tool
 mesh_points`) take the shared-mesh kernel instead (`engine.transient.shared`: their coefficients once).
 
 **Warm starts.** Of three or more settling tool runs of one case but for the tool's place (`_warm_key`), the
-first is the pilot: it settles from the static state, and the others start at the check point where it did,
-in lockstep with one another, from its settled state: its shift from its static tensions and its velocities,
+one with the tool farthest from the bit is the pilot: it settles from the static state, and the others start
+at the check point where it did, in lockstep with one another, from its settled state: its shift from its static tensions and its velocities,
 taken at the same distance from the tool, on their own static states and meshes (`steppers.warm_from_state`),
 with a note; their settle blocks may start after WARM_FLOOR_SECONDS. Each run's own sample count starts when
 it starts (`Job.start`).
@@ -332,14 +332,26 @@ def _warm_key(job: Job):
 
 
 def _pilots(jobs) -> dict:
-    """The warm starts of a batch: for each set of WARM_MIN_RUNS or more runs with one `_warm_key`, its first
-    run is the pilot (it runs from the static state) and the others wait for it: {id(pilot): [jobs]}."""
+    """The warm starts of a batch: for each set of WARM_MIN_RUNS or more runs with one `_warm_key`, the run
+    whose tool is farthest from the bit (the first of those) is the pilot (it runs from the static state) and
+    the others wait for it: {id(pilot): [jobs]}.
+
+    Why the farthest: the others take its fields at the same distance from their tool, and a pilot far up
+    has what its tool changes (the friction it releases above and below it) whole, where a pilot near the
+    bit has it cut off by the bit. On the study sweep in one batch (75–450/25 m, 18 Hz) the tool runs simulate
+    124 s in all with the 450 m run as pilot, 178.5 s with the 75 m run; one sample of the uncertainty study
+    104 s against 159 s (docs/model.md, "Warm starts")."""
     sets = {}
     for j in jobs:
         key = _warm_key(j)
         if key is not None:
             sets.setdefault(key, []).append(j)
-    return {id(js[0]): js[1:] for js in sets.values() if len(js) >= WARM_MIN_RUNS}
+    out = {}
+    for js in sets.values():
+        if len(js) >= WARM_MIN_RUNS:
+            pilot = min(js, key=lambda j: tool_md(j.case)[1])  # the tool's bottom highest up the hole
+            out[id(pilot)] = [j for j in js if j is not pilot]
+    return out
 
 
 def _warm_start(pilot: Job, group, jobs: list, count: int) -> list:

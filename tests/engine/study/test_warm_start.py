@@ -66,3 +66,14 @@ def test_a_sweep_warm_starts_from_its_pilot(case, monkeypatch):
     assert warm.simulated_time < cold.simulated_time
     w, c = warm.table["detf_N"].to_numpy(), cold.table["detf_N"].to_numpy()
     assert np.all(np.abs(w - c) <= np.maximum(0.01 * np.abs(c), 300.0))
+
+
+def test_the_pilot_is_the_run_with_the_tool_farthest_from_the_bit(case):
+    """Of a batch's runs of one case, the one with the tool farthest from the bit settles from rest and the
+    others start from its state (their notes name its tool's MD), whatever the order of the requests."""
+    order = [125.0, 325.0, 225.0]
+    runs = runner.run_batch([runner.RunRequest(case.with_value(PLACE, d).document, True) for d in order])
+    warm = [any(n.startswith("warm started") for n in r.notes) for r in runs]
+    assert warm == [True, False, True]
+    pilot_md = setup.tool_md(case.with_value(PLACE, 325.0))[1]
+    assert all(f"tool at MD {pilot_md:.0f} m" in " ".join(r.notes) for r, w in zip(runs, warm) if w)
