@@ -57,17 +57,6 @@ def detf_line(detf, case, system: str) -> str:
             f"the tool, {q(detf.baseline.mean_wob, F, system, '.1f')} without)")
 
 
-def shares_lines(shares, case, system: str) -> list[str]:
-    """What each tool of a set adds over the set without it, one line per tool in the driller's words:
-    'Tool 2 (upper), 276 m from the bit: adds 1.77 ± 0.02 kN'. [] for None or one tool."""
-    from dashboard import tools
-
-    if shares is None or len(shares.without) < 2 or len(case.oscillators) != len(shares.without):
-        return []
-    return [f"{tools.name(case, i, system)}: adds {pm(shares.adds(i), shares.adds_error(i), 'force', system)}"
-            for i in range(len(shares.without))]
-
-
 def human(v: float) -> str:
     """A number for a table or a sentence: thousands separated, decimals by size (13,563 ft, 201.2 m,
     4.276 in, 0.35), never an exponent or '-0'."""
@@ -138,9 +127,7 @@ def recommended_words(case, rec: dict, system: str) -> dict | None:
     from engine import study
     from engine.errors import InputError
 
-    from dashboard.tools import run_key
-
-    key = run_key(case, "oscillator.distance_from_bit")  # with several tools, the lowest (the sweep moved it)
+    key = study.placement_key(case)  # with several tools, the lowest tool's distance (the sweep moved it)
     try:
         moved = case.with_values({key: float(rec["distance_m"])})
         words = study.placement_words(moved, system)

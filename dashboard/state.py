@@ -5,6 +5,10 @@ No widgets here (a test drives it directly). Every input in the app edits the ca
 it: a bad value leaves the previous case in place, sets `alert` to the engine's message and keeps the
 engine's InputError in `refused` (its `key` says which input it was about).
 Values are SI, as in the engine; the views convert to display units (`dashboard.units`).
+
+This module is long because it is the session's whole model, which every view shares: the case with its
+selected tool (a case with several tools is edited one tool at a time, `key_for`), the results and whether they
+are stale, the messages, and the reading of an opened case.
 """
 from __future__ import annotations
 

@@ -248,3 +248,15 @@ def marks(case, along: str = "distance"):
     values = [o.distance_from_bit if along == "distance" else case.bit_depth - o.distance_from_bit
               for o in case.oscillators]
     return None if not values else values[0] if len(values) == 1 else values
+
+
+def shares_lines(shares, case, system: str) -> list[str]:
+    """What each tool of a set adds over the set without it, one line per tool in the driller's words:
+    'Tool 2 (upper), 276 m from the bit: adds 1.77 ± 0.02 kN'. [] for None or one tool."""
+    from dashboard.sentences import pm
+
+    if shares is None or len(shares.without) < 2 or len(case.oscillators) != len(shares.without):
+        return []
+    return [f"{name(case, i, system)}: adds {pm(shares.adds(i), shares.adds_error(i), 'force', system)}"
+            for i in range(len(shares.without))]
+

@@ -86,7 +86,7 @@ class ResultsView(pn.viewable.Viewer):
             if detf_case is not None and len(detf_case.oscillators) > 1:
                 if shares is not None and (s.result_cases.get("shares") is detf_case or
                                            _partial(self.runner, "shares") is not None):
-                    each = sentences.shares_lines(shares, detf_case, system)
+                    each = tools.shares_lines(shares, detf_case, system)
                     lines.append("**What each tool adds** (over the set without it; the shares need not sum to "
                                  "the set's DETF: the tools interact through the string):\n\n"
                                  + "\n".join(f"- {t}" for t in each))
