@@ -93,6 +93,19 @@ _TOOL = re.compile(r"\boscillators\[(\d+)\]")
 _EXCEPTION = re.compile(r"\s*\(([A-Z][A-Za-z]*(?:Error|Exception|Warning))\)")
 
 
+def _tool_key(m) -> str:
+    i = int(m.group(1) or m.group(2))
+    k = f"oscillator.{m.group(3)}"
+    label = QUANTITIES[k][0] if k in QUANTITIES else m.group(3).replace("_", " ")
+    return f"{label} of tool {i + 1}" + m.group(4)
+
+
+def tool_words(text: str) -> str:
+    """The tools of a list as the driller names them, and nothing else changed: 'oscillators[1].frequency: ' ->
+    'Frequency of tool 2: ', 'oscillators[0] at 201 m' -> 'tool 1 at 201 m'."""
+    return _TOOL.sub(lambda m: f"tool {int(m.group(1)) + 1}", _TOOL_KEY.sub(_tool_key, text))
+
+
 def for_driller(text: str) -> str:
     """A message in the driller's words: the case's internal keys ('oscillator.force_amplitude: ') become
     the inputs' labels ('Force amplitude: '), a tool of a list its number ('oscillators[1].frequency: ' ->
@@ -110,14 +123,7 @@ def for_driller(text: str) -> str:
             return ": not a unit known here (type a number in the box's unit, or e.g. '20 kN', '13.5 klbf')"
         return ""
 
-    def tool_key(m):
-        i = int(m.group(1) or m.group(2))
-        k = f"oscillator.{m.group(3)}"
-        label = QUANTITIES[k][0] if k in QUANTITIES else m.group(3).replace("_", " ")
-        return f"{label} of tool {i + 1}" + m.group(4)
-
-    text = _TOOL.sub(lambda m: f"tool {int(m.group(1)) + 1}", _TOOL_KEY.sub(tool_key, text))
-    return _EXCEPTION.sub(exception, _KEY.sub(key, text))
+    return _EXCEPTION.sub(exception, _KEY.sub(key, tool_words(text)))
 
 
 def recommended_words(case, rec: dict, system: str) -> dict | None:

@@ -101,8 +101,11 @@ def name(case, i: int, system: str = "si") -> str:
 
 
 def in_words(text: str) -> str:
-    """The engine's `oscillators[i]` in a message as the driller says it: 'tool i+1'."""
-    return ENGINE_LABEL.sub(lambda m: word(int(m.group(1))), text)
+    """The engine's `oscillators[i]` in a note as the driller says it ('oscillators[0].length not given' ->
+    'Tool length of tool 1 not given', 'oscillators[1] at 276 m' -> 'tool 2 at 276 m'): `sentences.tool_words`."""
+    from dashboard.sentences import tool_words
+
+    return tool_words(text)
 
 
 def item(case, i: int) -> dict:

@@ -139,7 +139,7 @@ class OscillatorView(QuantityForm):
                          f"{U.shown(t.pump_open_force, 'force', system)}")
         src = "; ".join(f"{k}: {plain(v)}" for k, v in t.sources.items()
                         if k in ("frequency", "force_amplitude", "pressure_drop"))
-        notes = [plain(n) for n in (*t.warnings, *t.assumptions)]
+        notes = [plain(tools.in_words(n)) for n in (*t.warnings, *t.assumptions)]
         return ", ".join(parts) + f". *{src}*" + "".join(f"\n\n⚠ {n}" for n in notes)
 
     def _wave_text(self) -> str:

@@ -208,3 +208,18 @@ def test_an_edit_of_a_tool_says_which_tool_made_the_results_stale(ran):
         view.tool_select.value = 0
         view.type_text("distance", "201")
     assert not s.is_stale("detf")
+
+
+def test_the_pressure_note_names_each_tool_in_the_mwd_band_as_the_driller():
+    """Both tools at 15 Hz inside a 14-16 Hz MWD band: the Oscillator tab's pressure note and the budget's
+    warnings name 'tool 1' and 'tool 2', never the case file's `oscillators[i]`."""
+    from dashboard import budget
+
+    app = opened()
+    s = app.session
+    assert s.update({"mwd.pulse_frequency_band": "14:16"}), s.alert
+    note = app.operation.pressure_note.object
+    warned = budget.warnings(s.case, system="si")
+    for text in (note, " ".join(warned)):
+        assert "tool 1's pulses" in text and "tool 2's pulses" in text, text
+        assert "oscillators" not in text, text
