@@ -487,8 +487,14 @@ class Session(param.Parameterized):
         setattr(self, name, value)
 
     def set_results(self, results: dict, case: Case) -> None:
-        """Store several results computed for `case` in one update (the views redraw once, as a set)."""
-        self.param.update(result_cases=dict(self.result_cases, **{n: case for n in results}), **results)
+        """Store several results computed for `case` in one update (the views redraw once, as a set). A new WOB
+        comparison without what each tool adds (one tool) drops the shares of an earlier set: they are not this
+        run's, and would call it stale."""
+        cases = dict(self.result_cases, **{n: case for n in results})
+        if "detf" in results and "shares" not in results and "shares" in cases:
+            del cases["shares"]
+            results = dict(results, shares=None)
+        self.param.update(result_cases=cases, **results)
 
     def is_stale(self, name: str) -> bool:
         """True if the result was computed for inputs other than the current ones (its name, description and

@@ -223,3 +223,20 @@ def test_the_pressure_note_names_each_tool_in_the_mwd_band_as_the_driller():
     for text in (note, " ".join(warned)):
         assert "tool 1's pulses" in text and "tool 2's pulses" in text, text
         assert "oscillators" not in text, text
+
+
+def test_back_to_one_tool_a_run_drops_the_sets_shares():
+    """After a Run of two tools, Remove this tool and Run again: the one tool's results stand alone (no shares
+    of the old set, nothing called stale)."""
+    RESULTS.clear()
+    app = opened(quick=True)
+    app.placement_settings.param.update(start=100.0, stop=250.0, count=2)
+    app.sweep_settings.param.update(count=2)
+    s = app.session
+    assert app.run(blocking=True) and s.shares is not None, s.alert
+    s.select_tool(1)
+    assert s.remove_tool(), s.alert
+    assert app.run(blocking=True), s.alert
+    assert s.shares is None and "shares" not in s.result_cases
+    assert s.stale_changes(("detf", "placement", "shares")) == []
+    assert "inputs changed" not in app.results.summary.object and "What each tool adds" not in app.results.summary.object
