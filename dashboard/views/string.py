@@ -264,8 +264,12 @@ class StringView(pn.viewable.Viewer):
         return (f"**Total length** {U.to_display(length, 'length', system):,.1f} {lu} · "
                 f"**weight in air** {U.to_display(weight, 'force', system):,.0f} {fu} · "
                 f"**buoyed** {U.to_display(weight * bf, 'force', system):,.0f} {fu} (BF {bf:.3f}) · "
-                f"oscillator {U.to_display(case.oscillator.distance_from_bit, 'length', system):,.0f} {lu} from the "
-                f"bit, replacing {U.to_display(case.oscillator.length, 'length', system):.1f} {lu} of {plain(replaced)}")
+                + (f"{len(case.oscillators)} tools: "  # several tools: where each is (tool 1, 2, ... as the case lists)
+                   + ", ".join(f"{U.to_display(o.distance_from_bit, 'length', system):,.0f}" for o in case.oscillators)
+                   + f" {lu} from the bit" if len(case.oscillators) > 1 else
+                   f"oscillator {U.to_display(case.oscillator.distance_from_bit, 'length', system):,.0f} {lu} from the "
+                   f"bit, replacing {U.to_display(case.oscillator.length, 'length', system):.1f} {lu} of "
+                   f"{plain(replaced)}"))
 
     @param.depends("library_item", watch=True)
     def _show_source(self):
