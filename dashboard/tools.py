@@ -168,8 +168,9 @@ def for_run(case, specs) -> tuple[list, object]:
     """Sweep specs [(name, input key, SI values, series)] as the engine runs them on `case`, and
     asked(name, Sweep) -> the Sweep under the input's key again (the views and exports name it so).
 
-    With several tools a tool input's key is the lowest tool's (`run_key`), and a placement value that puts it
-    over another tool is left out, the Sweep's notes saying which (the engine refuses such a case)."""
+    With several tools a tool input's key (the swept one and the series') is the lowest tool's (`run_key`), and
+    a placement value that puts it over another tool is left out, the Sweep's notes saying which (the engine
+    refuses such a case)."""
     from dataclasses import replace
 
     from engine.errors import InputError
@@ -190,15 +191,16 @@ def for_run(case, specs) -> tuple[list, object]:
                     left.setdefault(name, []).append(v)
             if not kept:
                 raise InputError(f"placement sweep: every distance puts {word(lowest(case))} over another tool")
-        out.append((name, engine_key, kept, series))
-    asked_keys = {name: key for name, key, _, _ in specs}
+        out.append((name, engine_key, kept, None if series is None else (run_key(case, series[0]), series[1])))
+    asked_keys = {name: (key, None if series is None else series[0]) for name, key, _, series in specs}
 
     def asked(name, sweep):
         notes = sweep.notes
         if name in left:
             gone = ", ".join(f"{v:g} m" for v in left[name])
             notes = notes + (f"{word(lowest(case))} at {gone} would overlap another tool: left out of the sweep",)
-        return replace(sweep, key=asked_keys[name], notes=notes)
+        key, series_key = asked_keys[name]
+        return replace(sweep, key=key, series_key=series_key, notes=notes)
     return out, asked
 
 

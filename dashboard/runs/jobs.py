@@ -27,7 +27,7 @@ def sweep_key(case: Case, key: str, values, series):
     # The swept key's own value in the case does not matter: hash the case with it set to the first value.
     key = run_key(case, key)  # with several tools, the lowest tool's (what the run moves)
     base = case.with_value(key, values[0]).key
-    s = None if series is None else (series[0], tuple(float(v) for v in series[1]))
+    s = None if series is None else (run_key(case, series[0]), tuple(float(v) for v in series[1]))
     return ("sweep", base, key, tuple(float(v) for v in values), s)
 
 

@@ -240,3 +240,18 @@ def test_back_to_one_tool_a_run_drops_the_sets_shares():
     assert s.shares is None and "shares" not in s.result_cases
     assert s.stale_changes(("detf", "placement", "shares")) == []
     assert "inputs changed" not in app.results.summary.object and "What each tool adds" not in app.results.summary.object
+
+
+def test_a_parameter_sweep_of_a_tool_input_varies_the_lowest_tool():
+    """The Parameter sweep tab's frequency sweep with a stiffness series, on two tools: it runs (the engine
+    gets the lowest tool's keys) and the Sweep keeps the inputs' keys, as the plots and exports name them."""
+    RESULTS.clear()
+    app = opened(quick=True)
+    app.sweep_settings.key = "oscillator.frequency"
+    app.sweep_settings.param.update(start=12.0, stop=18.0, count=2, series_key="oscillator.shock_tool_stiffness",
+                                    series_values="15, 25")
+    assert app.run_sweep(blocking=True), app.session.alert
+    sweep = app.session.sweep
+    assert sweep.key == "oscillator.frequency" and sweep.series_key == "oscillator.shock_tool_stiffness"
+    assert sorted(set(sweep.table["value"])) == [12.0, 18.0] and len(sweep.table) == 4
+    assert exports.export("sweep", "csv", app.session)  # the export names the inputs by their labels
