@@ -271,6 +271,11 @@ class Session(param.Parameterized):
         if self.case.oscillator is None:
             self.notify("danger", "Not added: the case has no tool to copy.")
             return False
+        from engine.case.schema import MAX_TOOLS
+
+        if tools.count(self.case) >= MAX_TOOLS:  # each tool adds a run to a DETF: the case's limit
+            self.notify("warning", f"Not added: a case takes at most {MAX_TOOLS} tools.")
+            return False
         src, one = self.selected, tools.count(self.case) == 1
         before = self.case.oscillators[src].distance_from_bit
         doc, new, distance = tools.with_tool_added(self.case, src)

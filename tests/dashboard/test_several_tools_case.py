@@ -123,6 +123,10 @@ def test_add_a_tool_a_quarter_wavelength_up_and_remove_it_back_to_one():
     view.remove_button.clicks += 1
     assert "oscillators" not in s.case.document and s.case.key == before.key, s.alert
     assert not view.tool_select.visible and view.remove_button.disabled
+    for n in range(2, 7):  # up to the case's six tools, then a message and nothing added
+        assert s.add_tool() and tools.count(s.case) == n, s.alert
+    assert not s.add_tool() and tools.count(s.case) == 6 and "at most 6 tools" in s.alert
+    assert len(view.tool_select.options) == 6 and list(view.tool_select.options)[-1].startswith("Tool 6 (upper)")
 
 
 def test_a_placement_sweep_leaves_out_what_puts_the_lowest_tool_over_another():
