@@ -20,7 +20,7 @@ from engine.case import FIXED_TRANSIENT, Case, canonical_json, parse_case
 from engine.study.results import Detf, ToolShares
 from engine.transient import runner
 from engine.transient.run import Cancelled, Run
-from engine.transient.setup import build_model, element_length, tool_points
+from engine.transient.setup import build_model, element_length, tool_free_document, tool_points
 
 TYPICAL_DURATION = 20.0  # s, an accuracy-controlled baseline's expected length (progress estimates only)
 # s after min_duration, a settling tool run's expected length beyond it: its three 1 s blocks and a check or
@@ -133,7 +133,7 @@ def check_detf(case: Case, baseline: Run | None = None) -> None:
 def baseline_key(case: Case) -> str:
     """Cases with equal keys have the same baseline: everything but the oscillator section, and the mesh (its
     element length follows the tool's frequency; a baseline must share its tool run's mesh)."""
-    doc = case.without("oscillator")
+    doc = tool_free_document(case)  # (a shallow copy: only its top level is changed here)
     doc.pop("study", None)  # how results are formed (e.g. detf_basis), not what the baseline runs
     doc["numerics"] = dict(doc["numerics"], element_length=element_length(case)[0])
     return canonical_json(doc)

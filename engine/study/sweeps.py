@@ -137,7 +137,8 @@ def detf_runs(cases: list[Case], executor=None, progress=None, cancel=None, base
                         cancel, keep=KEEP_MODEL_BYTES if in_process else 0)
     if in_process:  # each run takes the model its check built (one request per model: see RunRequest.model)
         def built(r):
-            return replace(r, model=models.pop((id(case_of(r)), r.with_tool, r.hookload, r.mesh_points), None))
+            return replace(r, model=models.pop((id(case_of(r)), r.with_tool, r.hookload, r.mesh_points), None),
+                           case=case_of(r))
 
         groups = {bk: [built(r) for r in g] for bk, g in groups.items()}
         loose = [[built(r) for r in g] for g in loose]

@@ -68,7 +68,7 @@ import numpy as np
 
 from engine.case import FIXED_TRANSIENT, canonical_json, parse_case
 from engine.transient.run import Cancelled, Run, friction_record
-from engine.transient.setup import build_model, tool_md
+from engine.transient.setup import build_model, tool_free_document, tool_md
 from engine.transient import shared
 from engine.transient.steppers import Job, SingleRun, settled_state, warm_from_state
 
@@ -113,6 +113,9 @@ class RunRequest:
     # again. Left None for a request that goes to another process. Used by one run only (a single-run
     # kernel steps its model's load array in place).
     model: object = field(default=None, compare=False, repr=False)
+    # The parsed case of `document` (`parse_case(document)`), when the caller has it in this process: the
+    # runner then does not parse the document again. Left None for a request that goes to another process.
+    case: object = field(default=None, compare=False, repr=False)
 
 
 def detect_transient(wob: np.ndarray, sample_interval: float, floor: float = 0.0) -> int | None:
@@ -241,7 +244,7 @@ def run_batch(requests, progress=None, cancel=None, on_run=None) -> list:
     jobs, cases = [], {}
     for i, r in enumerate(requests):
         key = id(r.document)
-        case = cases.get(key) or parse_case(r.document)
+        case = r.case if r.case is not None else (cases.get(key) or parse_case(r.document))
         cases[key] = case
         job = _job(i, r, case)
         jobs.append(job)
@@ -326,7 +329,7 @@ def _warm_key(job: Job):
             or job.case is None):
         return None
     o = job.case.oscillator
-    doc = job.case.without("oscillator")
+    doc = tool_free_document(job.case)
     return (canonical_json(doc), o.frequency, o.force_amplitude, o.force_model, m.dt, job.steps_per_sample,
             job.case.numerics.sample_interval)
 

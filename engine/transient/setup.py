@@ -4,6 +4,7 @@ the static slack-off state at the target WOB after checking it against `engine.l
 
     build_model(case, with_tool=True, coarsen=1.0, hookload=None, mesh_points=()) -> Model
     torque_drag(case, mode="slackoff", wob=None) -> TorqueDrag
+    tool_free_document(case) -> dict      (the document but the tool: what runs that differ in it share)
 
 It sits below the runner (which builds every run's model here) and the study (which re-exports it).
 """
@@ -37,6 +38,14 @@ def buoyancy(case: Case) -> float:
     """The buoyancy factor of the string in the case's mud (dimensionless)."""
     # The string's steel density: the first component's (all library parts are steel).
     return buoyancy_factor(case.mud.density, case.string[0].density)
+
+
+def tool_free_document(case: Case) -> dict:
+    """The case's document without its tool sections (`oscillator`, `oscillators`), as `Case.without(
+    "oscillator")` gives it but a shallow copy: the sections left are the case's own, to read (keys of runs
+    that differ only in the tool), not to change. (A deep copy per run, stations included, was ≈ 8 % of an
+    uncertainty study's CPU time.)"""
+    return {k: v for k, v in case.document.items() if k not in ("oscillator", "oscillators")}
 
 
 def tool_md(case: Case) -> tuple[float, float]:

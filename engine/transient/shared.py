@@ -34,6 +34,7 @@ from engine.errors import InputError
 from engine.jit import jit
 from engine.transient.dynamics import STATE_HOLE_BOTTOM, STATE_ON_BOTTOM, STATE_TIME, bit_update
 from engine.transient.model import tool_table
+from engine.transient.setup import tool_free_document
 from engine.transient.steppers import BatchGroup
 
 # A row is shared where every run's value agrees with the first run's within this (relative): the runs' models
@@ -189,7 +190,7 @@ def groups(jobs, dt, sps) -> list:
     a few rows; at most SHARED_MAX_SPECIAL of them special), one `steppers.BatchGroup` for all the others."""
     sets = {}
     for j in jobs:
-        key = (j.model.md.tobytes(), canonical_json(j.case.without("oscillator")) if j.case is not None else None)
+        key = (j.model.md.tobytes(), canonical_json(tool_free_document(j.case)) if j.case is not None else None)
         sets.setdefault(key, []).append(j)
     out, rest = [], []
     for js in sets.values():

@@ -326,3 +326,30 @@ def test_batches_are_split_by_cost():
     sums = [sum(r[1] for r in b) for b in batches]
     assert abs(sums[0] - sums[1]) <= 2.8
     assert len(batches[0]) > len(batches[1])
+
+
+def test_a_sweep_hands_its_parsed_cases_to_the_runner(study_case, monkeypatch):
+    """In this process the runs of a sweep take their parsed cases with them (`RunRequest.case`): the runner
+    parses no document again, and the runs are those of the parsed documents (the same DETFs)."""
+    case = study_case.with_value("numerics.element_length", 8.0)
+    values = [100.0, 200.0, 300.0]
+    parsed = study.sweep(case, "oscillator.distance_from_bit", values, workers=1)
+
+    def refuse(document):
+        raise AssertionError("the runner parsed a document it was given the case of")
+
+    monkeypatch.setattr(runner, "parse_case", refuse)
+    given = study.sweep(case, "oscillator.distance_from_bit", values, workers=1)
+    assert np.array_equal(given.table["detf_N"].to_numpy(), parsed.table["detf_N"].to_numpy())
+    assert given.notes == parsed.notes
+
+
+def test_runs_that_differ_in_the_tool_share_its_free_document(study_case):
+    """`setup.tool_free_document` is `Case.without("oscillator")` as keys see it, without copying the sections
+    (a deep copy per run was ≈ 8 % of an uncertainty study's CPU)."""
+    from engine.case import canonical_json
+    from engine.transient.setup import tool_free_document
+
+    doc = tool_free_document(study_case)
+    assert canonical_json(doc) == canonical_json(study_case.without("oscillator"))
+    assert "oscillator" not in doc and doc["survey"] is study_case.document["survey"]
