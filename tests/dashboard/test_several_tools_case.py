@@ -61,6 +61,10 @@ def test_a_case_with_several_tools_opens_and_save_keeps_the_list():
     assert list(view.tool_select.options) == ["Tool 1 (lower), 201 m from the bit",
                                               "Tool 2 (upper), 276 m from the bit"]
     assert view.tool_select.visible and not view.remove_button.disabled
+    s.units = "field"  # the names follow the unit switch
+    assert list(view.tool_select.options) == ["Tool 1 (lower), 659.4 ft from the bit",
+                                              "Tool 2 (upper), 905.5 ft from the bit"]
+    s.units = "si"
     saved = json.loads(s.case_bytes())
     assert "oscillator" not in saved and [t["distance_from_bit"] for t in saved["oscillators"]] == [201.0, 276.0]
     key = s.case.key
