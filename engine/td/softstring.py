@@ -110,13 +110,22 @@ def grid_points(bit_depth, breaks, max_step):
     pts = np.unique(np.concatenate([[0.0, bit_depth], breaks[(breaks > 0.0) & (breaks < bit_depth)]]))
     a, b = pts[:-1], pts[1:]
     n = np.maximum(1, np.ceil((b - a) / max_step - 1e-9).astype(np.int64))
+    return np.concatenate([pts[:1], equal_steps(a, b, n)])
+
+
+def equal_steps(a, b, n) -> np.ndarray:
+    """The points after a of np.linspace(a[j], b[j], n[j] + 1) for every interval j, one after the other (a + i ×
+    step for i = 1 … n, the end b exactly, as linspace gives them), made for all intervals at once."""
+    a, b, n = np.asarray(a, dtype=float), np.asarray(b, dtype=float), np.asarray(n, dtype=np.int64)
+    if n.size == 0:
+        return np.zeros(0)
     step = (b - a) / n
     interval = np.repeat(np.arange(len(n)), n)
     first = np.cumsum(n) - n  # each interval's first point in the output
     i = (np.arange(interval.size) - first[interval] + 1).astype(float)  # 1 … n within each interval
     out = i * step[interval] + a[interval]
     out[np.cumsum(n) - 1] = b  # each interval's end exactly (as linspace sets it)
-    return np.concatenate([pts[:1], out])
+    return out
 
 
 def soft_string(trajectory: Trajectory, bit_depth: float, segments: tuple[Segment, ...], buoyancy_factor: float,

@@ -13,13 +13,14 @@ limit acting up the hole on every node, WOB on the bit, hookload H on the surfac
 """
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from engine.well.mud import couette_drag
-from engine.td.softstring import G, TorqueDrag
+from engine.td.softstring import G, TorqueDrag, equal_steps
 from engine.well.string import Oscillator, Segment, profile_arrays
 
 POINTS_PER_WAVELENGTH = 20  # below this the mesh would distort the wave at the tool's frequency
@@ -190,30 +191,34 @@ def node_distances(segments: tuple[Segment, ...], bit_depth: float, element_leng
     left out (that run then has a mesh of its own).
     """
     own = set([0.0, bit_depth, *(x for pair in singles for x in pair)])
-    req = set(own)
-    for x in sorted(set(mesh_points) - req):
+    req = sorted(own)
+    for x in sorted(set(mesh_points) - own):
         if (0.0 < x < bit_depth and not any(lo < x < hi for lo, hi in singles)
-                and min(abs(x - y) for y in req) >= 0.5 * element_length):
-            req.add(x)
-    extra = req - own
+                and _nearest(req, x) >= 0.5 * element_length):
+            bisect.insort(req, x)
+    extra = set(req) - own
     longest_single = max((hi - lo for lo, hi in singles), default=0.0)
-    req = sorted(req)
-    optional = [s.bottom for s in segments[1:]]
-    keep = list(req)
-    for b in optional:
+    keep = list(req)  # sorted
+    for b in (s.bottom for s in segments[1:]):
         inside_single = any(lo < b < hi for lo, hi in singles)
-        if not inside_single and min(abs(b - x) for x in keep) >= 0.5 * element_length:
-            keep.append(b)
-    keep = np.array(sorted(keep))
-    pieces = [keep[:1]]
-    for a, b in zip(keep[:-1], keep[1:]):
-        n = max(1, int(math.ceil((b - a) / element_length - 1e-9)))
-        if (a, b) in singles or ((a in extra or b in extra) and b - a <= longest_single + 1e-9):
+        if not inside_single and _nearest(keep, b) >= 0.5 * element_length:
+            bisect.insort(keep, b)
+    keep = np.array(keep)
+    a, b = keep[:-1], keep[1:]
+    n = np.maximum(1, np.ceil((b - a) / element_length - 1e-9).astype(np.int64))
+    singles = set(singles)
+    for j, (lo, hi) in enumerate(zip(a.tolist(), b.tolist())):
+        if (lo, hi) in singles or ((lo in extra or hi in extra) and hi - lo <= longest_single + 1e-9):
             # (an interval at a shared mesh point no longer than the tool's own elements is one element too:
             # it is another run's tool, which would otherwise be cut into slivers that shrink the time step)
-            n = 1
-        pieces.append(np.linspace(a, b, n + 1)[1:])
-    return np.concatenate(pieces)
+            n[j] = 1
+    return np.concatenate([keep[:1], equal_steps(a, b, n)])
+
+
+def _nearest(points: list, x: float) -> float:
+    """Distance from x to the nearest of `points` (sorted, not empty): min |x − p| over its two neighbours."""
+    i = bisect.bisect_left(points, x)
+    return min(abs(x - p) for p in points[max(0, i - 1):i + 1])
 
 
 def _cumulative_piecewise(edges, values, x):

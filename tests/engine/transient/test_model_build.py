@@ -100,3 +100,47 @@ def test_grid_is_linspace_on_every_interval():
         ref = np.concatenate([pts[:1]] + [np.linspace(a, b, max(1, int(np.ceil((b - a) / step - 1e-9))) + 1)[1:]
                                           for a, b in zip(pts[:-1], pts[1:])])
         assert np.array_equal(grid(depth, breaks, step), ref)
+
+
+def _node_distances_by_loops(segments, bit_depth, element_length, singles=(), mesh_points=()):
+    """The mesh as `model.node_distances` made it with Python loops (min over every node, a linspace per
+    interval): the reference its vectorised form must equal bit for bit."""
+    own = set([0.0, bit_depth, *(x for pair in singles for x in pair)])
+    req = set(own)
+    for x in sorted(set(mesh_points) - req):
+        if (0.0 < x < bit_depth and not any(lo < x < hi for lo, hi in singles)
+                and min(abs(x - y) for y in req) >= 0.5 * element_length):
+            req.add(x)
+    extra = req - own
+    longest_single = max((hi - lo for lo, hi in singles), default=0.0)
+    keep = sorted(req)
+    for b in [s.bottom for s in segments[1:]]:
+        if not any(lo < b < hi for lo, hi in singles) and min(abs(b - x) for x in keep) >= 0.5 * element_length:
+            keep.append(b)
+    keep = np.array(sorted(keep))
+    pieces = [keep[:1]]
+    for a, b in zip(keep[:-1], keep[1:]):
+        n = max(1, int(np.ceil((b - a) / element_length - 1e-9)))
+        if (a, b) in singles or ((a in extra or b in extra) and b - a <= longest_single + 1e-9):
+            n = 1
+        pieces.append(np.linspace(a, b, n + 1)[1:])
+    return np.concatenate(pieces)
+
+
+def test_node_distances_are_the_loops_mesh_bit_for_bit(study_case):
+    """The mesh (nearest-node tests by bisection, the points of all intervals at once) is the one the loops
+    gave, on random tools, element lengths and shared mesh points (a sweep's union of tool nodes)."""
+    from engine.transient.model import node_distances
+
+    rng = np.random.default_rng(5)
+    for _ in range(150):
+        case = study_case.with_value("oscillator.distance_from_bit", float(rng.uniform(60.0, 800.0)))
+        segments = setup.segments_of(case, bool(rng.random() < 0.8))
+        h = float(rng.choice([1.0, 3.11, 3.74, 8.0, rng.uniform(0.5, 12.0)]))
+        o = case.oscillator
+        singles = (((o.distance_from_bit, o.pulser_distance), (o.pulser_distance, o.distance_from_bit + o.length))
+                   if rng.random() < 0.8 else ())
+        points = tuple(sorted(set(np.round(rng.uniform(0.0, 700.0, rng.integers(0, 60)), 2).tolist()
+                                  + [x for d in (75.0, 100.0, 125.0) for x in (d, d + 1.2, d + 9.0)])))
+        mine = node_distances(segments, case.bit_depth, h, singles, points)
+        assert np.array_equal(mine, _node_distances_by_loops(segments, case.bit_depth, h, singles, points))
