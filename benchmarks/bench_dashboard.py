@@ -239,7 +239,7 @@ def main():
                 if not path.exists():
                     shutil.copy(survey, path)
                 t0 = time.perf_counter()
-                page.locator(".detf-survey-dropper input.filepond--browser").set_input_files(str(path))
+                page.locator(".detf-survey-dropper input.detf-drop-input").set_input_files(str(path))
                 page.get_by_text(f"{name} — 150 stations").wait_for(timeout=300_000)
                 ups.append(time.perf_counter() - t0)
             print(f"survey upload (150 stations): {', '.join(f'{u:.2f}' for u in ups)} s to the trajectory shown "

@@ -74,8 +74,8 @@ class App(pn.viewable.Viewer):
         # Chunked and capped on the server too (a 25 MB case in one websocket message dropped the session).
         self.case_task = uploads.UploadTask("Case", on_cancel=self._case_cancelled)  # progress and Cancel
         self.case_upload = uploads.BoundedDropper(
-            MAX_CASE_BYTES, on_refused=self._case_too_large, on_chunk=self.case_task.receiving, accepted_filetypes=[],
-            multiple=False, layout="compact", sizing_mode="stretch_width", height=70, label="Open case (JSON)",
+            MAX_CASE_BYTES, on_refused=self._case_too_large, on_chunk=self.case_task.receiving, 
+            sizing_mode="stretch_width", height=50, label="Open case (JSON): drop it here or click",
             css_classes=["detf-case-dropper", "detf-open-case"])
         self.case_upload.param.watch(self._on_case_upload, "value")
         self.case_download = pn.widgets.FileDownload(

@@ -1,7 +1,8 @@
 """Helpers that several views share (each view imports state, forms, plots and this module, not its
 siblings): the export bar under each plot and the off-loop download behind it (`OffLoop`, the report's too),
 the DynamicMap option that lets a new frame set the axis ranges, the live plot fed through a Pipe, the
-Tabulator option that wraps column titles, and text panes whose updates send only their text."""
+Tabulator option that wraps column titles, text panes whose updates send only their text, and views that
+redraw only on screen (`OnScreen`)."""
 from __future__ import annotations
 
 import io
@@ -23,20 +24,51 @@ class _TextOnly:
     (bootstrap.min.css, …) that the first render inside the template leaves out, so the first update of each
     pane swapped its stylesheets in the browser: ~400 ms of style recalculation and re-rendering on the first
     edit of a session (the converted value waited for it). The pane keeps the stylesheets it was drawn with;
-    a change of its `stylesheets` parameter still goes through Panel's own path."""
+    a change of its `stylesheets` parameter still goes through Panel's own path. Only the new object's own
+    properties are computed (`_transform_object`): the whole set (`_get_properties`) built the design's
+    stylesheet models again to be dropped, ≈ 2 ms a pane, 60 ms of a unit switch."""
 
     def _update(self, ref, model):
-        props = self._get_properties(model.document)
-        props.pop("stylesheets", None)
-        model.update(**props)
+        model.update(**self._process_param_change({"object": self.object}))
 
 
 class Text(_TextOnly, pn.pane.Markdown):
     """Markdown updated in place (see _TextOnly)."""
 
 
+class Html(_TextOnly, pn.pane.HTML):
+    """HTML updated in place (see _TextOnly): e.g. the unit beside a number box."""
+
+
 class Note(_TextOnly, pn.pane.Alert):
     """An alert box updated in place (see _TextOnly)."""
+
+
+class OnScreen:
+    """A view that redraws only while its tab is shown. The app tells it (`on_screen`, on every tab switch);
+    off screen, `when_shown(redraw)` keeps the redraw until the tab is shown again (once, however many
+    changes came meanwhile). Without an app (tests, notebooks) a view counts as shown and redraws at once.
+    Why: a unit switch or a new well redrew every tab's plots, also of tabs not yet opened (≈ 0.1 s of the
+    event loop per switch, and the browser's work for the hidden ones)."""
+
+    _shown_now = True
+
+    def on_screen(self, shown: bool) -> None:
+        self._shown_now = shown
+        waiting = getattr(self, "_waiting", None)
+        if shown and waiting:
+            self._waiting = {}
+            for redraw in waiting:
+                redraw()
+
+    def when_shown(self, redraw) -> None:
+        """Run `redraw()` now if the tab is shown, else when it is (a bound method: kept once)."""
+        if self._shown_now:
+            redraw()
+            return
+        if getattr(self, "_waiting", None) is None:
+            self._waiting = {}
+        self._waiting[redraw] = None
 
 
 class OffLoop:

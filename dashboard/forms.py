@@ -22,6 +22,7 @@ import panel as pn
 import param
 
 from dashboard import units as U
+from dashboard.common import Html
 from dashboard.state import QUANTITIES, Session, schema_entry
 from dashboard.tools import dotted
 from dashboard.runs.status import batched
@@ -185,6 +186,7 @@ class QuantityForm(pn.viewable.Viewer):
         self.session = session
         self._syncing = False
         self._boxes: dict[str, list] = {}
+        self._units: dict[str, Html] = {}  # the unit shown beside a number box (`field`)
         self._relabel()
         self._pull()
         session.param.watch(lambda *e: self._pull(), ["case", "tool"])  # tool: the selected one of several
@@ -205,8 +207,8 @@ class QuantityForm(pn.viewable.Viewer):
             p = self.param[name]
             p.label = U.with_unit(QUANTITIES[key][0], dim, system)
             p.softbounds = _display_bounds(schema_entry(key)[2], dim, system)
-            for box in self._boxes.get(name, []):
-                box.label = p.label
+            if name in self._units:
+                self._units[name].object = U.label(dim, system)  # the box's title stays: see `field`
 
     def _pull(self) -> None:
         """Show the case's values (no edit is sent back)."""
@@ -326,7 +328,7 @@ class QuantityForm(pn.viewable.Viewer):
         if self._boxes.get(name):
             return self._boxes[name][0]  # one box per input (a test and the layout share it)
         p = self.param[name]
-        box = TypedBox(label=p.label, description=p.doc, **kw)
+        box = TypedBox(label=QUANTITIES[self.FIELDS[name]][0], description=p.doc, **kw)  # the unit: `field`
         box._detf_shown = None
         self._boxes.setdefault(name, []).append(box)
 
@@ -351,3 +353,20 @@ class QuantityForm(pn.viewable.Viewer):
         if isinstance(p, param.Boolean):
             return pn.widgets.Checkbox.from_param(p, **kw)
         return self._text_box(name, **kw)
+
+    def field(self, name: str, **kw):
+        """Parameter `name`'s input as laid out on the page: a number box with its unit beside it, else the
+        widget itself. The unit is a text of its own so that a unit switch changes only that text: a new box
+        title makes Bokeh re-render the box and lay out the whole page again, once per box (26 boxes took
+        ≈ 0.5 s of the browser's time for each SI/field switch)."""
+        dim = self._dimension(name)
+        if dim in ("choice", "bool", "count") or not (U.label(dim, "si") or U.label(dim, "field")):
+            return self.widget(name, **kw)
+        box = self.widget(name, sizing_mode="stretch_width")
+        unit = self._units.get(name)
+        if unit is None:
+            unit = self._units[name] = Html(U.label(dim, self.session.units), align="end", width=62,
+                                            margin=(0, 10, 14, 0), css_classes=["detf-unit"],
+                                            styles={"color": "#455a64", "white-space": "nowrap"})
+        kw.setdefault("sizing_mode", "stretch_width")
+        return pn.Row(box, unit, margin=0, **kw)

@@ -1,7 +1,7 @@
 """Uploads that cannot hurt the server: size caps before the bytes are held, parsing off the event loop.
 
-`BoundedDropper` is Panel's chunked `FileDropper` with the size cap enforced on the server too: the browser's
-`max_file_size` check stops honest users before anything is sent, and a client that skips it is cut off as
+`BoundedDropper` is a drop zone that sends a file in chunks, with the size cap enforced on the server too: the
+browser's check stops honest users before anything is sent, and a client that skips it is cut off as
 soon as its chunks pass the cap (the chunks received are dropped at once, so the memory goes back). Chunks are
 small (`CHUNK_BYTES`), so no single websocket message comes near `panel serve --websocket-max-message-size`.
 
@@ -21,6 +21,7 @@ import time
 
 import panel as pn
 import param
+from panel.custom import JSComponent
 
 log = logging.getLogger(__name__)
 
@@ -28,50 +29,128 @@ CHUNK_BYTES = 500_000  # bytes per websocket message of an upload
 PARSE_SECONDS = 20.0  # an upload not parsed by then is refused (the readers' own bounds make this rare)
 
 
-class BoundedDropper(pn.widgets.FileDropper):
-    """A FileDropper that refuses (server side) a file larger than `max_bytes`, calling `on_refused(name, size)`
-    on the event loop, and keeps nothing of it."""
+# The browser side of `BoundedDropper`: a drop zone over a plain file input. The size is checked before a byte
+# is read; the file goes in CHUNK_BYTES slices, each one websocket message (`model.send_msg`, an ArrayBuffer
+# arrives as bytes). Nothing waits on an animation: FilePond (Panel's FileDropper) holds an upload until its
+# list animation rests, 1.2 s after the file is given (filepond src/js/app/index.js, `processDispatchQueue`
+# only when resting; pqina/filepond #753, #1030), which was most of a survey upload's 3.3-3.9 s.
+_DROPPER_ESM = """
+export function render({ model, el }) {
+  const box = document.createElement("label");
+  box.className = "detf-drop";
+  const input = document.createElement("input");
+  input.type = "file";
+  input.className = "detf-drop-input";
+  if (model.accept) input.accept = model.accept;
+  const text = document.createElement("span");
+  text.className = "detf-drop-text";
+  const idle = () => { text.textContent = model.label || "Drop a file here or click to browse"; };
+  idle();
+  box.append(input, text);
+  const mb = (n) => (n < 1048576 ? (n / 1024).toFixed(0) + " kB" : (n / 1048576).toFixed(1) + " MB");
+  let current = 0;  // a newer file given while one is being sent stops the older one
+  async function send(file) {
+    if (!file) return;
+    const mine = ++current;
+    if (file.size > model.max_bytes) {
+      text.textContent = file.name + ": " + mb(file.size) + ", over the " + mb(model.max_bytes) + " limit: not sent";
+      model.send_msg({ refused: file.name, size: file.size });
+      input.value = "";
+      return;
+    }
+    const size = model.chunk_bytes;
+    const total = Math.max(1, Math.ceil(file.size / size));
+    for (let i = 0; i < total; i++) {
+      if (mine !== current) return;
+      const data = await file.slice(i * size, Math.min(file.size, (i + 1) * size)).arrayBuffer();
+      model.send_msg({ name: file.name, chunk: i + 1, total_chunks: total, data: data });
+      text.textContent = file.name + ": sent " + (i + 1) + " of " + total;
+    }
+    text.textContent = file.name + " (" + mb(file.size) + "): sent. Drop or click for another file.";
+    input.value = "";  // the same file can be given again
+  }
+  input.addEventListener("change", () => send(input.files[0]));
+  box.addEventListener("dragover", (e) => { e.preventDefault(); box.classList.add("detf-drop-over"); });
+  box.addEventListener("dragleave", () => box.classList.remove("detf-drop-over"));
+  box.addEventListener("drop", (e) => {
+    e.preventDefault();
+    box.classList.remove("detf-drop-over");
+    send(e.dataTransfer.files[0]);
+  });
+  model.on("label", idle);
+  return box;
+}
+"""
+
+_DROPPER_CSS = """
+.detf-drop { display: flex; align-items: center; justify-content: center; box-sizing: border-box;
+  width: 100%; height: 100%; min-height: 44px; padding: 6px 12px; border: 2px dashed #9aa5b1; border-radius: 6px;
+  background: #f4f6f8; color: #37474f; cursor: pointer; text-align: center; font-size: 0.95em; }
+.detf-drop:hover, .detf-drop-over { border-color: #1565c0; background: #e3f2fd; }
+.detf-drop-input { position: absolute; width: 1px; height: 1px; opacity: 0; overflow: hidden; }
+"""
+
+
+class BoundedDropper(JSComponent):
+    """A file drop zone that refuses (server side too) a file larger than `max_bytes`, calling
+    `on_refused(name, size)` on the event loop, and keeps nothing of it. `value` is {file name: bytes} of the
+    files received, a new dict at each file (the views read the names whose bytes are new)."""
+
+    value = param.Dict(default={}, doc="The files received: name -> bytes.")
+    label = param.String(default="", doc="What the zone says when idle.")
+    accept = param.String(default="", doc="The file input's accept attribute ('' = any file).")
+    max_bytes = param.Integer(default=2**20, doc="The size limit, bytes.")
+    chunk_bytes = param.Integer(default=CHUNK_BYTES, doc="Bytes per websocket message.")
+
+    _esm = _DROPPER_ESM
+    _stylesheets = [_DROPPER_CSS]
 
     def __init__(self, max_bytes: int, on_refused=None, on_chunk=None, **params):
-        params.setdefault("max_file_size", f"{max(1, max_bytes // 2**20)}MB")
-        params.setdefault("chunk_size", CHUNK_BYTES)
-        super().__init__(**params)
-        self.max_bytes = max_bytes
+        super().__init__(max_bytes=max_bytes, **params)
         self.on_refused = on_refused
         self.on_chunk = on_chunk  # on_chunk(name, chunk, total_chunks) as each chunk arrives (progress)
-        self._received: dict[str, int] = {}
+        self._file_buffer: dict[str, list[bytes]] = {}
         self._refused: set[str] = set()
 
-    def _process_event(self, event):
-        data = event.data
-        if event.event_name != "upload_event":
-            return super()._process_event(event)
-        name = str(data.get("name", ""))
-        chunk = data.get("chunk")
-        if chunk == 1:
-            self._received[name] = 0
-            self._refused.discard(name)
-        if name in self._refused:
+    def _handle_msg(self, msg) -> None:
+        if not isinstance(msg, dict):
             return
-        size = self._received.get(name, 0) + len(data.get("data") or b"")
-        claimed = int(data.get("total_chunks") or 1) * self.chunk_size
-        if size > self.max_bytes or claimed > self.max_bytes + self.chunk_size:
-            self._received.pop(name, None)
+        if "refused" in msg:  # the browser's own check: nothing was sent
+            if self.on_refused is not None:
+                self.on_refused(str(msg["refused"]), int(msg.get("size") or 0))
+            return
+        self.receive(msg)
+
+    def receive(self, data: dict) -> None:
+        """One chunk {name, chunk (1-based), total_chunks, data}: kept while under the cap, else the file's
+        chunks are dropped at once and `on_refused` is called; the last chunk makes the file a `value`."""
+        name = str(data.get("name", ""))
+        chunk, total = int(data.get("chunk") or 1), int(data.get("total_chunks") or 1)
+        part = data.get("data") or b""
+        if chunk == 1:  # one file at a time: a new file drops any other's unfinished chunks
+            self._file_buffer = {name: []}
+            self._refused.discard(name)
+        if name in self._refused or name not in self._file_buffer:
+            return
+        size = sum(len(b) for b in self._file_buffer[name]) + len(part)
+        if size > self.max_bytes or total * self.chunk_bytes > self.max_bytes + self.chunk_bytes:
             self._file_buffer.pop(name, None)  # what was received is dropped now, not at the end
             self._refused.add(name)
             if self.on_refused is not None:
-                self.on_refused(name, max(size, claimed))
+                self.on_refused(name, max(size, total * self.chunk_bytes))
             return
-        self._received[name] = size
-        if chunk == data.get("total_chunks"):
-            self._received.pop(name, None)
+        self._file_buffer[name].append(bytes(part))
         if self.on_chunk is not None:
-            self.on_chunk(name, int(chunk or 1), int(data.get("total_chunks") or 1))
-        return super()._process_event(event)
+            self.on_chunk(name, chunk, total)
+        if chunk >= total:
+            files = {**self.value, name: b"".join(self._file_buffer.pop(name))}
+            if files == self.value:
+                self.param.trigger("value")  # the same file given again is read again
+            else:
+                self.value = files
 
     def drop(self, name: str) -> None:
         """Forget the file `name` now (Cancel): what was received goes, and its further chunks are ignored."""
-        self._received.pop(name, None)
         self._file_buffer.pop(name, None)
         self._refused.add(name)
 

@@ -14,7 +14,7 @@ import param
 
 from dashboard import exports
 from dashboard import units as U
-from dashboard.common import ExportBar, Live, Text
+from dashboard.common import ExportBar, Live, OnScreen, Text
 from dashboard.plots.design_map import PLACEMENT, SPACING, axis_quantity, band, heat_map
 from dashboard.runs.jobs import Job
 from dashboard.runs.runner import Runner
@@ -134,7 +134,7 @@ class MapExportBar(ExportBar):
         return {"map": "design map", "band": "uncertainty band"}.get(self.plot, self.plot)
 
 
-class MapView(pn.viewable.Viewer):
+class MapView(OnScreen, pn.viewable.Viewer):
     """The "Design map & uncertainty" tab."""
 
     scheduler = param.Selector(default=THIS_MACHINE, objects=[THIS_MACHINE],
@@ -178,7 +178,7 @@ class MapView(pn.viewable.Viewer):
         self.unc_button.on_click(lambda e: self.run_uncertainty())
         self.cancel_button.on_click(lambda e: self.runner.cancel())
         self.results.param.watch(self._refresh, ["design_map", "uncertainty"])
-        session.param.watch(self._refresh, ["units"])
+        session.param.watch(lambda *e: self.when_shown(self._refresh), ["units"])  # off screen: later
         session.param.watch(self._spacing_units, ["units"])
         self._spacing_units(None)
         self.offer(clusters_offered(), canonical_or_none(os.environ.get("DETF_SCHEDULER", "")))

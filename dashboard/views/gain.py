@@ -12,7 +12,7 @@ from __future__ import annotations
 import panel as pn
 
 from dashboard import units as U
-from dashboard.common import Text
+from dashboard.common import OnScreen, Text
 from dashboard.plots.gain import gain_plot
 from dashboard.text import plain
 from engine import study
@@ -39,7 +39,7 @@ def gain_text(gain, case, system="si") -> str:
     return "\n\n".join(lines)
 
 
-class GainView(pn.viewable.Viewer):
+class GainView(OnScreen, pn.viewable.Viewer):
     """The 'where the gain comes from' tab: updates when the session's DETF result or the units change."""
 
     def __init__(self, session, **params):
@@ -48,7 +48,7 @@ class GainView(pn.viewable.Viewer):
         self.plot = pn.pane.HoloViews(gain_plot(None, session.units), sizing_mode="stretch_width")
         self.text = Text("", sizing_mode="stretch_width", margin=(0, 10))
         self._shown = None  # (detf result, units) on screen: a re-published cached result is not redrawn
-        session.param.watch(lambda *e: self._refresh(), ["detf", "units"])
+        session.param.watch(lambda *e: self.when_shown(self._refresh), ["detf", "units"])  # off screen: later
         self._refresh()
 
     def gain(self):

@@ -54,7 +54,7 @@ class OperationView(QuantityForm):
         self.pressure_note.object = for_driller(text)  # the inputs by their labels, not the case's keys
 
     def __panel__(self):
-        w = self.widget
+        w = self.field
         half = dict(sizing_mode="stretch_width", min_width=140)
 
         def pair(a, b):

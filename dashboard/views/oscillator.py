@@ -159,7 +159,7 @@ class OscillatorView(QuantityForm):
                 f"Keep the tool ≥ {mind:,.0f} {u} from the bit (MWD).")
 
     def __panel__(self):
-        w = self.widget
+        w = self.field
         return pn.Column(
             pn.pane.Markdown("#### Oscillator", margin=(0, 10)),
             self.tool_select, pn.Row(self.add_button, self.remove_button),

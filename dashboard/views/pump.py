@@ -80,7 +80,7 @@ class PumpForm(QuantityForm):
         return ok
 
     def __panel__(self):
-        w = self.widget
+        w = self.field
         half = dict(sizing_mode="stretch_width", min_width=140)
 
         def pair(a, b):

@@ -14,7 +14,7 @@ import param
 
 from dashboard import exports, uploads
 from dashboard import units as U
-from dashboard.common import Text, ViewExportBar
+from dashboard.common import OnScreen, Text, ViewExportBar
 from dashboard.plots.rigdata import friction_depth, sliding_plot, state_timeline
 from dashboard.plots.td import broomstick_plot
 from dashboard.runs.jobs import Job, stoppable
@@ -28,7 +28,7 @@ HINT = ("Upload a drilling log (CSV/TSV/XLSX, LAS 2/3 or WITSML 1.4.1.1 log: bit
         "depth, block position, RPM, WOB; units in the header), then **Analyse**.")
 
 
-class RigDataView(pn.viewable.Viewer):
+class RigDataView(OnScreen, pn.viewable.Viewer):
     """The Rig data tab."""
 
     interval = param.Number(default=28.5, bounds=(1.0, 1000.0), doc="Bit-depth interval of each friction fit (m).")
@@ -56,7 +56,7 @@ class RigDataView(pn.viewable.Viewer):
         self.cancel_button.on_click(lambda e: self.runner.cancel())
         self.panes = {name: pn.pane.HoloViews(self.figure(name), sizing_mode="stretch_width") for name in PLOTS}
         session.param.watch(self._new_well, ["case_changed"])
-        session.param.watch(lambda *e: self._redraw(), ["units"])
+        session.param.watch(lambda *e: self.when_shown(self._redraw), ["units"])  # off screen: later
 
     # ---------------------------------------------------------------- actions
     def load_log(self, data: bytes, filename: str) -> bool:
@@ -78,8 +78,8 @@ class RigDataView(pn.viewable.Viewer):
         from engine.limits import MAX_LOG_BYTES
 
         self.upload = uploads.BoundedDropper(
-            MAX_LOG_BYTES, on_refused=self._too_large, accepted_filetypes=[], multiple=False, layout="compact",
-            sizing_mode="stretch_width", height=90, css_classes=["detf-rig-upload"])
+            MAX_LOG_BYTES, on_refused=self._too_large, label="Drop a drilling log here (CSV, LAS, WITSML) or click to browse",
+            sizing_mode="stretch_width", height=60, css_classes=["detf-rig-upload"])
         self._seen = {}
         self.upload.param.watch(self._on_upload, "value")
         self.upload_box.objects = [self.upload]
@@ -97,7 +97,7 @@ class RigDataView(pn.viewable.Viewer):
         files = {n: d for n, d in (event.new or {}).items() if self._seen.get(n) is not d}
         self._seen = dict(event.new or {})
         for name, data in files.items():
-            if isinstance(data, str):  # FileDropper decodes text/* uploads as UTF-8: give the reader bytes
+            if isinstance(data, str):  # a caller (a test) may give text: the reader takes bytes
                 data = data.encode("utf-8")
             uploads.off_loop(lambda data=data, name=name: read_log(data, name),
                              lambda log, name=name: self._read(name, log), self._refused)
@@ -185,7 +185,7 @@ class RigDataView(pn.viewable.Viewer):
         self.friction_choice.options = {}
         self.text.object = HINT
         self._new_dropper()
-        self._redraw()
+        self.when_shown(self._redraw)
 
     # ---------------------------------------------------------------- display
     def _summary(self) -> str:

@@ -61,8 +61,7 @@ class TrajectoryView(QuantityForm):
         self._draw()
         session.param.watch(self._refresh, ["trajectory", "units", "survey_source", "survey_notes"])
         # Another well (opened, reset): the dropper's "Upload complete" of the old well's survey goes with it.
-        # Not after this dropper's own survey: replaced while FilePond finishes its upload, it raised errors
-        # in the page.
+        # Not after this dropper's own survey: it says what it sent, and replacing it mid-answer is not needed.
         self._own_upload = False
         self._behind = False  # off screen, a redraw waits here until the tab is shown (on_screen)
         session.param.watch(lambda e: None if self._own_upload else self._new_dropper(), ["case_changed"])
@@ -71,13 +70,13 @@ class TrajectoryView(QuantityForm):
     def _new_dropper(self):
         """A fresh, empty dropper (after a refused file the old one would still say 'Upload complete').
 
-        No MIME filter: browsers give .las/.txt/.tsv no type or text/plain, so FilePond's type check refused
-        good surveys. The extension is checked here and the engine's reader decides; the size limit stays
-        in the browser."""
+        No type filter: browsers give .las/.txt/.tsv no type or text/plain, so a type check refused good
+        surveys. The extension is checked here and the engine's reader decides; the size limit is checked in
+        the browser and again on the server (`uploads.BoundedDropper`)."""
         self.upload = uploads.BoundedDropper(
             MAX_SURVEY_BYTES, on_refused=self._too_large, on_chunk=self.upload_task.receiving,
-            accepted_filetypes=[], multiple=False,
-            layout="compact", sizing_mode="stretch_width", height=90, css_classes=["detf-survey-dropper"])
+            label="Drop a survey export here (CSV, TXT, LAS, XLSX…) or click to browse",
+            sizing_mode="stretch_width", height=60, css_classes=["detf-survey-dropper"])
         self._seen = {}
         self.upload.param.watch(self._on_upload, "value")
         self.upload_box.objects = [self.upload]
@@ -204,7 +203,7 @@ class TrajectoryView(QuantityForm):
         """Read an uploaded survey in a worker thread (with a time limit: a slow file must not hold up other
         users' pages), then apply it on the event loop, unless the upload was cancelled meanwhile
         (`upload_task`). `blocking`: as `uploads.off_loop` (tests pass False to cancel a read under way)."""
-        if isinstance(data, str):  # FileDropper decodes text/* uploads as UTF-8: give the reader bytes
+        if isinstance(data, str):  # a caller (a test) may give text: the reader takes bytes
             data = data.encode("utf-8")
         md_unit = None if self.md_unit == "auto" else self.md_unit
         self.upload_task.read(name, lambda: read_survey(data, filename=name, md_unit=md_unit),
@@ -247,7 +246,7 @@ class TrajectoryView(QuantityForm):
             self.name_box,
             pn.pane.Markdown("#### Survey", margin=(0, 10)), help_text, self.upload_box, self.upload_task.panel(),
             pn.Row(pn.widgets.Select.from_param(self.param.md_unit, width=170),
-                   self.widget("bit_depth", width=170)),
+                   self.field("bit_depth", width=230)),
             self.bit_button,
             self.source,
             self.azimuth_box,

@@ -87,7 +87,7 @@ def test_survey_upload_good_then_bad(page, server_url, shots):
     refused with a message naming the row, and the previous (good) trajectory stays."""
     open_app(page, server_url)
     tab(page, "Trajectory")
-    dropper = page.locator(".detf-survey-dropper input.filepond--browser")
+    dropper = page.locator(".detf-survey-dropper input.detf-drop-input")
     dropper.set_input_files(str(GOOD))
     page.get_by_text("Survey 'mwd_contractor_m.csv' loaded").wait_for(timeout=30_000)
     page.get_by_text("mwd_contractor_m.csv —").wait_for()
@@ -107,7 +107,7 @@ def test_las_survey_is_accepted_at_the_upload_box(page, server_url, shots):
     the dropper is not refusing it by type."""
     open_app(page, server_url)
     tab(page, "Trajectory")
-    page.locator(".detf-survey-dropper input.filepond--browser").set_input_files(str(LAS))
+    page.locator(".detf-survey-dropper input.detf-drop-input").set_input_files(str(LAS))
     page.get_by_text("Survey 'survey_las20.las' loaded").wait_for(timeout=30_000)
     page.get_by_text("survey_las20.las —").wait_for()
     assert not page.get_by_text("File is of invalid type").is_visible()
@@ -158,8 +158,9 @@ def test_oversized_survey_is_refused_without_dropping_the_connection(page, serve
     big.write_bytes(b"MD,Inc,Azi\n" + b"0,0,0\n" * (6 * 1024 * 1024 // 6))
     open_app(page, server_url)
     tab(page, "Trajectory")
-    page.locator(".detf-survey-dropper input.filepond--browser").set_input_files(str(big))
-    page.get_by_text("File is too large", exact=True).wait_for(timeout=20_000)
+    page.locator(".detf-survey-dropper input.detf-drop-input").set_input_files(str(big))
+    page.get_by_text("'huge_survey.csv' refused, previous trajectory kept: more than 5 MB").wait_for(timeout=20_000)
+    page.get_by_text("— 150 stations").first.wait_for(timeout=5_000)  # the study survey kept
     assert round_trip(page) < 10
 
 
@@ -335,7 +336,7 @@ def test_survey_upload_shows_its_progress_and_offers_cancel(page, server_url):
     status = page.locator(".detf-upload-status-survey").first
     cancel = page.locator(".detf-cancel-upload-survey button").first
     assert cancel.is_disabled()
-    page.locator(".detf-survey-dropper input.filepond--browser").set_input_files(str(GOOD))
+    page.locator(".detf-survey-dropper input.detf-drop-input").set_input_files(str(GOOD))
     page.get_by_text("mwd_contractor_m.csv —").wait_for(timeout=60_000)
     shown = lambda: status.evaluate("el => (el.shadowRoot || el).innerHTML")  # noqa: E731 (text in its shadow root)
     deadline = time.time() + 10

@@ -27,8 +27,8 @@ PAYLOAD = "<img src=x onerror=window.__xss=1>"  # no quotes, commas or parenthes
 # and javascript: links, Markdown and HTML (one only runs when clicked: the check is that no such link exists).
 PAYLOADS = [PAYLOAD, "<script>window.__xss=2</script>", "[x](javascript:window.__xss=3)",
             "<a href=javascript:window.__xss=4>x</a>"]
-SURVEY_DROPPER = ".detf-survey-dropper input.filepond--browser"
-CASE_DROPPER = ".detf-case-dropper input.filepond--browser"
+SURVEY_DROPPER = ".detf-survey-dropper input.detf-drop-input"
+CASE_DROPPER = ".detf-case-dropper input.detf-drop-input"
 
 
 def watch_xss(page):
@@ -162,9 +162,9 @@ def test_oversized_uploads_refused_with_messages_and_memory_kept(page, server_ur
     case.write_bytes(b'{"name": "' + b"x" * (25 * 2**20) + b'"}')
     tab(page, "Trajectory")
     page.locator(SURVEY_DROPPER).set_input_files(str(big))
-    page.get_by_text("File is too large", exact=True).first.wait_for(timeout=30_000)
+    page.get_by_text("'big_survey.csv' refused, previous trajectory kept: more than 5 MB").wait_for(timeout=30_000)
     page.locator(CASE_DROPPER).set_input_files(str(case))
-    page.get_by_text("File is too large", exact=True).nth(1).wait_for(timeout=30_000)
+    page.get_by_text("'big_case.json' not opened: more than").wait_for(timeout=30_000)
     assert round_trip(page) < 10  # the session's websocket is alive
     page.wait_for_timeout(2000)
     assert server.rss() < base + 30 * 2**20, (base, server.rss())

@@ -12,7 +12,7 @@ from support import rig_log as R
 
 pytestmark = pytest.mark.browser
 
-CASE_DROPPER = ".detf-case-dropper input.filepond--browser"
+CASE_DROPPER = ".detf-case-dropper input.detf-drop-input"
 
 
 def test_rig_data_tab_analyses_an_uploaded_log(page, server_url, tmp_path):
@@ -29,7 +29,7 @@ def test_rig_data_tab_analyses_an_uploaded_log(page, server_url, tmp_path):
     page.locator(CASE_DROPPER).set_input_files(str(case))
     page.get_by_text("opened: Rig-data test well").first.wait_for(timeout=30_000)
     tab(page, "Rig data")
-    page.locator(".detf-rig-upload input.filepond--browser").set_input_files(str(log))
+    page.locator(".detf-rig-upload input.detf-drop-input").set_input_files(str(log))
     page.get_by_text(re.compile(r"samples from rig log\.csv")).first.wait_for(timeout=30_000)
     page.locator(".detf-rig-analyse button").click()
     page.get_by_text("Friction log:").first.wait_for(timeout=RUN_TIMEOUT)
@@ -57,7 +57,7 @@ def test_real_witsml_log_uploads_in_chunks(page, server_url, tmp_path):
     page.set_default_navigation_timeout(LOAD_TIMEOUT)
     open_app(page, server_url)
     tab(page, "Rig data")
-    page.locator(".detf-rig-upload input.filepond--browser").set_input_files(str(xml))
+    page.locator(".detf-rig-upload input.detf-drop-input").set_input_files(str(xml))
     page.get_by_text(re.compile(r"10,000 samples from GenTime\.xml \(WITSML 1\.4\.1\.1 log 'GenTime'")).first \
         .wait_for(timeout=60_000)
     assert not page.detf_errors, page.detf_errors

@@ -117,7 +117,7 @@ def test_short_survey_offers_its_last_station_as_the_bit_depth(page, server_url,
     survey.write_text(SHORT_SURVEY)
     open_app(page, server_url)
     tab(page, "Trajectory")
-    page.locator(".detf-survey-dropper input.filepond--browser").set_input_files(str(survey))
+    page.locator(".detf-survey-dropper input.detf-drop-input").set_input_files(str(survey))
     page.get_by_text("300 m below the last station").wait_for(timeout=30_000)
     page.get_by_role("button", name="Use the last survey station as the bit depth").click()
     expect(page.locator(".detf-bit-depth input").first).to_have_value("3834", timeout=15_000)
@@ -154,7 +154,7 @@ def test_open_case_restores_the_sweep_setup(page, server_url, tmp_path):
     path = tmp_path / "with_study.json"
     path.write_text(json.dumps(doc))
     open_app(page, server_url)
-    page.locator(".detf-case-dropper input.filepond--browser").set_input_files(str(path))
+    page.locator(".detf-case-dropper input.detf-drop-input").set_input_files(str(path))
     page.get_by_text("opened").first.wait_for(timeout=LOAD_TIMEOUT)
     tab(page, "Oscillator & operation")
     page.wait_for_timeout(800)

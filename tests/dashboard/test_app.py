@@ -546,10 +546,10 @@ def test_survey_extended_far_below_the_last_station_is_a_warning(app):
 
 
 def test_dropper_accepts_any_type_and_is_cleared_after_a_refusal(app):
-    """The dropper has no MIME filter (browsers give .las none); after a refused file the dropper is a new,
-    empty one (no green 'Upload complete' beside the red refusal); a wrong extension is refused by name."""
+    """The dropper has no type filter (browsers give .las none); after a refused file the dropper is a new,
+    empty one (no 'sent' beside the red refusal); a wrong extension is refused by name."""
     view = app.trajectory
-    assert view.upload.accepted_filetypes == [] and view.upload.max_file_size == "5MB"
+    assert view.upload.accept == "" and view.upload.max_bytes == 5 * 2**20
     first = view.upload
     bad = (DASH_DATA / "md_not_increasing.csv").read_bytes()
     view._on_upload(SimpleNamespace(new={"md_not_increasing.csv": bad}))

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import threading
 import time
-from types import SimpleNamespace
 
 import panel as pn
 import pytest
@@ -192,11 +191,14 @@ def test_malformed_case_uploads_show_a_message(data):
 
 # ------------------------------------------------------------------------------------------ upload cap
 def _chunks(name, data, chunk):
+    """The messages the drop zone's browser side sends for `data` (`model.send_msg`), in order."""
     total = max(1, -(-len(data) // chunk))
     for i in range(total):
-        yield SimpleNamespace(event_name="upload_event", data={
-            "name": name, "chunk": i + 1, "total_chunks": total, "type": "text/csv",
-            "data": data[i * chunk:(i + 1) * chunk]})
+        yield {"name": name, "chunk": i + 1, "total_chunks": total, "data": data[i * chunk:(i + 1) * chunk]}
+
+
+def _held(d) -> int:
+    return sum(len(b) for bs in d._file_buffer.values() for b in bs)
 
 
 def test_dropper_refuses_an_oversized_upload_on_the_server_and_keeps_nothing():
@@ -206,22 +208,47 @@ def test_dropper_refuses_an_oversized_upload_on_the_server_and_keeps_nothing():
     d = uploads.BoundedDropper(5 * 2**20, on_refused=lambda n, s: refused.append((n, s)))
     big = b"0" * (50 * 2**20)
     kept_max = 0
-    for ev in _chunks("big.csv", big, uploads.CHUNK_BYTES):
-        d._process_event(ev)
-        kept_max = max(kept_max, sum(len(b) for bs in d._file_buffer.values() for b in bs))
+    for msg in _chunks("big.csv", big, uploads.CHUNK_BYTES):
+        d._handle_msg(msg)
+        kept_max = max(kept_max, _held(d))
     assert refused and refused[0][0] == "big.csv"
-    assert kept_max <= 5 * 2**20 + uploads.CHUNK_BYTES and d._file_buffer == {} and "big.csv" not in d.value
-    for ev in _chunks("ok.csv", b"MD,Inc,Azi\n0,0,0\n", uploads.CHUNK_BYTES):
-        d._process_event(ev)
-    assert d.value["ok.csv"].startswith("MD")
+    assert kept_max <= 5 * 2**20 + uploads.CHUNK_BYTES and _held(d) == 0 and "big.csv" not in d.value
+    for msg in _chunks("ok.csv", b"MD,Inc,Azi\n0,0,0\n", uploads.CHUNK_BYTES):
+        d._handle_msg(msg)
+    assert d.value["ok.csv"].startswith(b"MD")
 
 
 def test_dropper_refuses_a_claimed_huge_total_at_the_first_chunk():
     refused = []
     d = uploads.BoundedDropper(5 * 2**20, on_refused=lambda n, s: refused.append(s))
-    d._process_event(SimpleNamespace(event_name="upload_event", data={
-        "name": "x.json", "chunk": 1, "total_chunks": 10_000, "type": "application/json", "data": b"{"}))
-    assert refused and d._file_buffer == {}
+    d._handle_msg({"name": "x.json", "chunk": 1, "total_chunks": 10_000, "data": b"{"})
+    assert refused and _held(d) == 0
+
+
+def test_dropper_keeps_one_file_at_a_time_and_reads_a_file_given_again():
+    """A second file started before the first is complete drops the first's chunks (a client cannot hold
+    up to the cap once per file name); the same file given twice is read twice (a new `value` event)."""
+    d = uploads.BoundedDropper(5 * 2**20)
+    first = list(_chunks("a.csv", b"1" * (3 * uploads.CHUNK_BYTES), uploads.CHUNK_BYTES))
+    d._handle_msg(first[0])
+    d._handle_msg(first[1])
+    assert _held(d) == 2 * uploads.CHUNK_BYTES
+    d._handle_msg({"name": "b.csv", "chunk": 1, "total_chunks": 2, "data": b"2" * uploads.CHUNK_BYTES})
+    assert _held(d) == uploads.CHUNK_BYTES and "a.csv" not in d._file_buffer
+    d._handle_msg(first[2])  # the rest of the dropped file is ignored
+    assert "a.csv" not in d.value
+    events = []
+    d.param.watch(lambda e: events.append(e), "value")
+    for _ in range(2):
+        d._handle_msg({"name": "c.csv", "chunk": 1, "total_chunks": 1, "data": b"MD\n"})
+    assert len(events) == 2 and d.value["c.csv"] == b"MD\n"
+
+
+def test_dropper_passes_on_the_browsers_own_refusal():
+    refused = []
+    d = uploads.BoundedDropper(5 * 2**20, on_refused=lambda n, s: refused.append((n, s)))
+    d._handle_msg({"refused": "huge.las", "size": 80 * 2**20})
+    assert refused == [("huge.las", 80 * 2**20)] and d.value == {}
 
 
 XSS_PAYLOADS = ["<img src=x onerror=alert(1)>", "<script>window.__xss=21</script>", "[x](javascript:alert(1))",

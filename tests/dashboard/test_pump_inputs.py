@@ -79,9 +79,11 @@ def test_the_boxes_follow_the_unit_switch(app):
     pump = app.operation.pump
     assert pump.type_text("max_pump_pressure", "300")  # bar
     app.session.units = "field"
-    box = pump.widget("max_pump_pressure")
-    assert box.label == "Pump pressure limit (psi)"
+    box, unit = pump.field("max_pump_pressure")  # the box, and its unit beside it
+    assert box.label == "Pump pressure limit" and unit.object == "psi"
     assert box.value == "4351"  # 300 bar in psi, by the psi rounding rule (whole psi)
-    limit = pump.widget("placement_limit")
-    assert limit.label.endswith("(ft)") and limit.value == "246.1"  # the typical 75 m, shown in feet
+    limit, unit = pump.field("placement_limit")
+    assert unit.object == "ft" and limit.value == "246.1"  # the typical 75 m, shown in feet
+    app.session.units = "si"
+    assert unit.object == "m" and limit.value == "75"
 

@@ -6,7 +6,6 @@ from __future__ import annotations
 import threading
 import time
 from pathlib import Path
-from types import SimpleNamespace
 
 import pytest
 
@@ -20,9 +19,7 @@ SURVEY = Path(__file__).resolve().parents[2] / "data" / "surveys" / "study_recon
 def _chunks(name, data, chunk):
     total = max(1, -(-len(data) // chunk))
     for i in range(total):
-        yield SimpleNamespace(event_name="upload_event", data={
-            "name": name, "chunk": i + 1, "total_chunks": total, "type": "text/csv",
-            "data": data[i * chunk:(i + 1) * chunk]})
+        yield {"name": name, "chunk": i + 1, "total_chunks": total, "data": data[i * chunk:(i + 1) * chunk]}
 
 
 def _wait(test, limit=20.0):
@@ -86,13 +83,13 @@ def test_the_parts_received_show_as_progress_and_cancel_drops_them():
     events = list(_chunks("parts.csv", data, len(data) // 4 + 1))
     assert len(events) == 4
     for ev in events[:2]:
-        dropper._process_event(ev)
+        dropper._handle_msg(ev)
     task = t.upload_task
     assert task.running and task.progress == task.RECEIVED * 2 // 4 and "2 of 4" in task.status
     task.cancel()
     assert dropper._file_buffer == {} and "cancelled" in s.alert
     for ev in events[2:]:
-        dropper._process_event(ev)  # the browser may still send the rest
+        dropper._handle_msg(ev)  # the browser may still send the rest
     assert "parts.csv" not in (dropper.value or {}) and s.trajectory is before and not task.running
 
 
