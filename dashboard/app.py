@@ -19,7 +19,7 @@ from dashboard.forms import install_typing_guard
 from dashboard.runs.jobs import detf_job, shares_jobs, sweep_job, sweeps_job
 from dashboard.runs.runner import Runner, timing_log, warm_up_in_background
 from dashboard.runs.status import batched, progress_line
-from dashboard.state import QUANTITIES, SWEEPABLE, Session, read_case_upload
+from dashboard.state import QUANTITIES, STUDY_TWO_TOOLS, SWEEPABLE, Session, read_case_upload
 from dashboard.sweep_settings import SweepSettings
 from dashboard.text import plain, quote
 from dashboard.views.design_map import MapView
@@ -88,6 +88,9 @@ class App(pn.viewable.Viewer):
         self.reset_button = pn.widgets.Button(label="Back to the study case", color="light",
                                               sizing_mode="stretch_width")
         self.reset_button.on_click(lambda e: self.reset())
+        self.two_tools_button = pn.widgets.Button(label="Study case with two tools", color="light",
+                                                  sizing_mode="stretch_width", css_classes=["detf-two-tools"])
+        self.two_tools_button.on_click(lambda e: self.session.reset_to_study(STUDY_TWO_TOOLS))
         s.param.watch(self._on_study_setup, "study_setup")
         s.param.watch(self._on_case_changed, "case_changed")
         self.tabs = None
@@ -207,7 +210,7 @@ class App(pn.viewable.Viewer):
                           css_classes=["detf-run-status"]),
             pn.layout.Divider(),
             pn.pane.Markdown("**Case file** (the engine's JSON)", margin=(0, 10)),
-            self.case_download, self.case_upload, self.case_task.panel(), self.reset_button,
+            self.case_download, self.case_upload, self.case_task.panel(), self.reset_button, self.two_tools_button,
             pn.layout.Divider(),
             pn.pane.Markdown("**For the well plan**", margin=(0, 10)), self.report_download,
             pn.pane.Markdown("Each plot has its own Export button (PNG, SVG, HTML, CSV).",

@@ -32,6 +32,7 @@ from engine.wording import number
 
 REPO = Path(__file__).resolve().parent.parent
 STUDY_CASE = REPO / "data" / "cases" / "study.json"
+STUDY_TWO_TOOLS = REPO / "data" / "cases" / "study_two_tools.json"  # the study's tool repeated (README)
 EXTENSION_WARNING_M = 100.0  # bit this far below the last survey station: a yellow warning, not a success
 EXTENSION_OFFER_M = 1.0  # bit this far below the last station: the station is offered as the bit depth
 
@@ -230,9 +231,10 @@ class Session(param.Parameterized):
                           alert_kind="info", survey_source=source, survey_notes=list(notes), tool=0)
         self.param.trigger("case_changed")
 
-    def reset_to_study(self) -> None:
-        """Back to the shipped study case, as at the start of a session."""
-        case = load_case(STUDY_CASE)
+    def reset_to_study(self, path: Path = STUDY_CASE) -> None:
+        """Back to a shipped study case: the study case, as at the start of a session, or its two-tool form
+        (`STUDY_TWO_TOOLS`). Read from the server's own data (an uploaded case may not name a file)."""
+        case = load_case(path)
         self.name_typed = False
         self._change_well(case, *_provenance(case, "study case (reconstructed profile)"))
         self.notify("info", f"Study case restored: {case.name}.")

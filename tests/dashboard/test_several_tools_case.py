@@ -263,3 +263,17 @@ def test_a_parameter_sweep_of_a_tool_input_varies_the_lowest_tool():
     assert sweep.key == "oscillator.frequency" and sweep.series_key == "oscillator.shock_tool_stiffness"
     assert sorted(set(sweep.table["value"])) == [12.0, 18.0] and len(sweep.table) == 4
     assert exports.export("sweep", "csv", app.session)  # the export names the inputs by their labels
+
+
+def test_the_two_tool_study_case_opens_from_the_sidebar():
+    """The README's two-tool study case (its survey named by file, which an upload may not) opens from the
+    sidebar's 'Study case with two tools': both tools, the tool selector, the name, a fresh message; 'Back to the
+    study case' gives the one-tool case again."""
+    app = App()
+    app.two_tools_button.clicks += 1
+    case = app.session.case
+    assert len(case.oscillators) == 2 and case.name == load_case(TWO_TOOLS).name
+    assert sorted(o.distance_from_bit for o in case.oscillators) == pytest.approx([201.0, 276.0])
+    assert len(app.oscillator.tool_select.options) == 2 and app.session.alert_kind == "info"
+    app.reset_button.clicks += 1
+    assert len(app.session.case.oscillators) == 1 and "oscillators" not in app.session.case.document
