@@ -44,6 +44,16 @@ def case_key(case, key: str, index: int = 0) -> str:
     return key
 
 
+def each_tool(case, item: str) -> list[str]:
+    """A 'KEY=LOW:HIGH' item of the uncertainty's list for a case with several tools: an `oscillator.<x>` item
+    becomes one item per tool (each tool its own uncertainty, sampled on its own); any other item as it is."""
+    key, sep, spec = item.partition("=")
+    key = key.strip()
+    if not sep or not key.startswith(PREFIX) or not several(case):
+        return [item]
+    return [f"{case_key(case, key, i)}={spec}" for i in range(len(case.document["oscillators"]))]
+
+
 def form_key(key: str) -> str:
     """The input's key of a case key: `oscillators.1.frequency` or `oscillators[1].frequency` ->
     `oscillator.frequency`; any other key as it is."""

@@ -11,6 +11,7 @@ from dashboard import units as U
 from dashboard.plots.style import (ACCENT, DIP, PEAK, TOOL, frame_options, line_options, options, placeholder,
                                    vline, vspan)
 from dashboard.state import QUANTITIES
+from dashboard.tools import form_key
 
 PLACEMENT = "oscillator.distance_from_bit"  # the placement: the quarter-wave lines and the MWD zone go along it
 SPACING = "spacing"  # a pair map's second axis (engine.study.designmap.SPACING): lower tool's bottom to the upper's
@@ -23,7 +24,7 @@ def axis_quantity(key: str) -> tuple[str, str]:
         return "Spacing to the upper tool", "length"
     if key.startswith("oscillators.") and key.endswith(".distance_from_bit"):
         return "Lower tool distance from bit", "length"
-    text, dim, _ = QUANTITIES[key]
+    text, dim, _ = QUANTITIES[form_key(key)]  # another tool input of a case with several tools: as the input
     return text, dim
 
 
@@ -73,7 +74,7 @@ def heat_map(dmap, system="si", backend="bokeh", framewise=True):
     if dmap.y_key == SPACING:
         parts += _pair_lines(dmap, xd, yd, fx, fy, backend)
     elif dmap.lines:
-        on_x = dmap.x_key == PLACEMENT
+        on_x = form_key(dmap.x_key) == PLACEMENT  # the lowest tool's distance, with several tools
         fl = U.factor("length", system)
         for name, color, dash in (("peaks_m", PEAK, "dashed"), ("dips_m", DIP, "dotted")):
             for n in range(max(len(r[name]) for r in dmap.lines)):

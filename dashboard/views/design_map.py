@@ -12,7 +12,7 @@ import pandas as pd
 import panel as pn
 import param
 
-from dashboard import exports
+from dashboard import exports, tools
 from dashboard import units as U
 from dashboard.common import ExportBar, Live, OnScreen, Text
 from dashboard.plots.design_map import PLACEMENT, SPACING, axis_quantity, band, heat_map
@@ -88,6 +88,14 @@ def canonical_or_none(spec: str):
         return canonical(spec)
     except InputError:
         return None
+
+
+def _input_words(key: str) -> str:
+    """A varied input as the summary names it: 'friction, open hole'; a tool of several 'tool linear mass of
+    tool 2' (not the case's key 'oscillators.1.linear_mass')."""
+    label = QUANTITIES.get(tools.form_key(key), (key,))[0].lower()
+    i = tools.index_of(key)
+    return label if i is None else f"{label} of tool {i + 1}"
 
 
 class _Results(param.Parameterized):
@@ -260,8 +268,9 @@ class MapView(OnScreen, pn.viewable.Viewer):
                                lambda ex, progress, cancel: pair_map(case, xs["values"], ys["values"], executor=ex,
                                                                      progress=progress, cancel=cancel),
                                len(xs["values"]) * len(ys["values"]) + 1, blocking)
+        x_key, y_key = tools.run_key(case, PLACEMENT), tools.run_key(case, ys["key"])  # several tools: the lowest
         return self._start("Design map", "design_map",
-                           lambda ex, progress, cancel: design_map(case, PLACEMENT, xs["values"], ys["key"],
+                           lambda ex, progress, cancel: design_map(case, x_key, xs["values"], y_key,
                                                                    ys["values"], executor=ex, progress=progress,
                                                                    cancel=cancel),
                            len(xs["values"]) * len(ys["values"]) + 1, blocking)
@@ -272,13 +281,15 @@ class MapView(OnScreen, pn.viewable.Viewer):
         case = self.session.case
         try:
             xs = self.x_settings.spec()
-            vary = parse_vary(case, [t for t in self.vary.split(";") if t.strip()])
+            vary = parse_vary(case, [each for t in self.vary.split(";") if t.strip()
+                                     for each in tools.each_tool(case, t)])  # several tools: each its own
         except (ValueError, InputError) as exc:
             self.session.notify("danger", f"Uncertainty not run: {exc}")
             return False
         n, seed = self.samples, self.seed
+        x_key = tools.run_key(case, PLACEMENT)  # with several tools, the lowest tool moves (as in the sweeps)
         return self._start("Uncertainty", "uncertainty",
-                           lambda ex, progress, cancel: uncertainty(case, vary, n, PLACEMENT, xs["values"], seed=seed,
+                           lambda ex, progress, cancel: uncertainty(case, vary, n, x_key, xs["values"], seed=seed,
                                                                     executor=ex, progress=progress, cancel=cancel),
                            (n + 1) * (len(xs["values"]) + 1), blocking)
 
@@ -318,7 +329,7 @@ class MapView(OnScreen, pn.viewable.Viewer):
         if u is not None and u.recommendation:
             rec = u.recommendation
             head, text = recommendation(rec, system)
-            varied = ", ".join(QUANTITIES[k][0].lower() if k in QUANTITIES else k for k in u.vary)
+            varied = ", ".join(_input_words(k) for k in u.vary)
             lines.append(f"**Uncertainty** (seed {u.seed}). Judged by P10 over {len(u.inputs)} samples of "
                          f"{plain(varied)} (the DETF that 9 in 10 of the sampled inputs exceed). {head}. {text} "
                          f"There P50 is {U.shown(rec['p50_N'], 'force', system)} and P90 "

@@ -277,3 +277,21 @@ def test_the_two_tool_study_case_opens_from_the_sidebar():
     assert len(app.oscillator.tool_select.options) == 2 and app.session.alert_kind == "info"
     app.reset_button.clicks += 1
     assert len(app.session.case.oscillators) == 1 and "oscillators" not in app.session.case.document
+
+
+def test_design_map_and_uncertainty_run_on_a_case_with_two_tools():
+    """The Design map tab's map and uncertainty study on the two-tool case: the lowest tool moves (the engine
+    refused the one-tool key beside the list: 'give oscillator or oscillators, not both'), a tool input in
+    the uncertainty's list varies each tool, and the summary names them in words, not by the case's keys."""
+    app = opened(quick=True)
+    d = app.design
+    d.x_settings.param.update(start=100.0, stop=180.0, count=3)
+    d.y_settings.count = 2
+    d.samples = 2
+    assert d.run_map(blocking=True), app.session.alert
+    assert d.results.design_map is not None and d.results.design_map.x_key == "oscillators.0.distance_from_bit"
+    assert d.run_uncertainty(blocking=True), app.session.alert
+    u = d.results.uncertainty
+    assert u is not None and {"oscillators.0.linear_mass", "oscillators.1.linear_mass"} <= set(u.vary)
+    summary = d._summary()
+    assert "linear mass of tool 2" in summary and "oscillators" not in summary
