@@ -256,15 +256,15 @@ def run_batch(requests, progress=None, cancel=None, on_run=None) -> list:
     waiting = _pilots(jobs)  # id(pilot) -> the jobs that start from its settled state
     held = {id(j) for js in waiting.values() for j in js}
     groups = []
-    by_key = {}
+    batched = []
     for job in jobs:
         if id(job) in held:
             continue
         if job.model.update_contact or job.diagnostics or job.snapshot_at:
             groups.append(SingleRun(job, job.model.dt, job.steps_per_sample))
         else:
-            by_key.setdefault((job.case.numerics.sample_interval, job.steps_per_sample, job.model.dt), []).append(job)
-    for key, js in by_key.items():
+            batched.append(job)
+    for key, js in _by_time_step(batched).items():
         groups += shared.groups(js, key[2], key[1])
     results = [None] * len(requests)
     # All runs start together and advance to the same sample count, so every accuracy check sees the same
@@ -315,9 +315,20 @@ def run_batch(requests, progress=None, cancel=None, on_run=None) -> list:
                 if on_run is not None:
                     on_run(j.index, results[j.index])
         active = [g for g in active if g.jobs]
-        if joining:
-            active += shared.groups(joining, joining[0].model.dt, joining[0].steps_per_sample)
+        # Runs joining together step together only if they share a time step (pilots of other cases that
+        # settled at the same check may not: another tool mass, another time step; stepped with another
+        # run's dt, a run's dynamics are wrong).
+        for dt_key, js in _by_time_step(joining).items():
+            active += shared.groups(js, dt_key[2], dt_key[1])
     return results
+
+
+def _by_time_step(jobs) -> dict:
+    """The jobs by (sample interval, steps per sample, time step): runs that can step in one group."""
+    out = {}
+    for job in jobs:
+        out.setdefault((job.case.numerics.sample_interval, job.steps_per_sample, job.model.dt), []).append(job)
+    return out
 
 
 def _warm_key(job: Job):

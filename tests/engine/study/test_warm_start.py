@@ -77,3 +77,19 @@ def test_the_pilot_is_the_run_with_the_tool_farthest_from_the_bit(case):
     assert warm == [True, False, True]
     pilot_md = setup.tool_md(case.with_value(PLACE, 325.0))[1]
     assert all(f"tool at MD {pilot_md:.0f} m" in " ".join(r.notes) for r, w in zip(runs, warm) if w)
+
+
+def test_runs_joining_together_keep_their_own_time_step(case):
+    """Two cases whose time steps differ (another tool mass: 8 and 7 steps per sample) in one batch, their
+    pilots settling at the same check: each case's warm-started runs step with their own time step, so every
+    run is what it is in a batch of its own case alone (an uncertainty study's samples share batches; stepped
+    with the other case's time step, runs were off by up to 13 kN)."""
+    sets = [[case.with_values({"oscillator.linear_mass": mass, PLACE: d}) for d in (125.0, 225.0, 325.0)]
+            for mass in (80.0, 150.0)]
+    assert len({runner.planned_model(c, True)[1] for s in sets for c in s}) == 2  # (the time steps differ)
+    alone = [runner.run_batch([runner.RunRequest(c.document, True) for c in s]) for s in sets]
+    assert alone[0][2].duration == alone[1][2].duration  # the pilots (325 m) settle at the same check
+    together = runner.run_batch([runner.RunRequest(c.document, True) for s in sets for c in s])
+    for got, want in zip(together, alone[0] + alone[1]):
+        assert got.mean_wob == pytest.approx(want.mean_wob, rel=1e-12)
+        assert got.duration == want.duration
