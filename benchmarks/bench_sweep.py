@@ -10,7 +10,7 @@ Prints, each figure with the load average (`os.getloadavg`, the first number of 
 2. the CLI placement sweep 75–450/25 m (26 kN, 18 Hz) with default numerics against the same sweep at 2 m /
    60 s fixed, CPU and wall time in the same process (target ratio ≤ 0.10), the simulated seconds of
    each sweep and its runs, and the largest DETF difference; the same default sweep without warm starts and
-   the shared mesh (as at the last stop), and with the tool runs on the error-controlled rule as well (the
+   the shared mesh (the settle rule alone: issue 17, first part), and with the tool runs on the error-controlled rule as well (the
    rule before the settle rule, `runner.settle_block` patched to 0: the design before issue 17);
 3. --map: `detf map` 16 placements × 4 frequencies (10–25 Hz) on the study case, wall time (target ≤ 10 s);
 4. --uncertainty: the README's `detf uncertainty` (64 samples × 16 placements + the nominal curve ≈ 1100
@@ -71,7 +71,7 @@ def old_rule():
 
 @contextlib.contextmanager
 def no_warm_no_shared():
-    """No warm starts and no shared mesh (the design at the last stop of issue 17): no batch has enough runs
+    """No warm starts and no shared mesh (the settle rule alone: issue 17, first part): no batch has enough runs
     for either (the batches then are as before: BATCHES_PER_WORKER a worker)."""
     sweeps_module = sys.modules["engine.study.sweeps"]
     saved = (runner.WARM_MIN_RUNS, sweeps_module.SHARED_MIN_RUNS, shared.SHARED_MIN_RUNS,
@@ -123,7 +123,7 @@ def sweep_figures(case, workers):
           f"simulated in {ref.runs} runs")
     print(f"   ratio default / fixed: {c_new / c_fix:.3f} CPU, {w_new / w_fix:.3f} wall (target <= 0.10); "
           f"largest DETF difference {diff.max() / 1e3:.3f} kN (at {PLACEMENTS[int(np.argmax(diff))]:g} m)")
-    print(f"   default numerics without warm starts and shared mesh (last stop): {w_last:.2f} s wall, "
+    print(f"   default numerics without warm starts and shared mesh (the settle rule alone): {w_last:.2f} s wall, "
           f"{c_last:.2f} s CPU ({at_last}); {last.simulated_time:.1f} s simulated; ratio to fixed "
           f"{c_last / c_fix:.3f} CPU, {w_last / w_fix:.3f} wall; largest DETF difference to the default "
           f"{np.max(np.abs(t['detf_N'].to_numpy() - last.table['detf_N'].to_numpy())) / 1e3:.3f} kN")
