@@ -10,8 +10,9 @@ Prints, each figure with the load average (`os.getloadavg`, the first number of 
 2. the CLI placement sweep 75–450/25 m (26 kN, 18 Hz) with default numerics against the same sweep at 2 m /
    60 s fixed, CPU and wall time in the same process (target ratio ≤ 0.10), the simulated seconds of
    each sweep and its runs, and the largest DETF difference; the same default sweep without warm starts and
-   the shared mesh (the settle rule alone: issue 17, first part), and with the tool runs on the error-controlled rule as well (the
-   rule before the settle rule, `runner.settle_block` patched to 0: the design before issue 17);
+   the shared mesh (the settle rule alone: issue 17, first part), and with the tool runs on the
+   error-controlled rule as well (the rule before the settle rule, `runner.settle_block` patched to 0: the
+   design before issue 17);
 3. --map: `detf map` 16 placements × 4 frequencies (10–25 Hz) on the study case, wall time (target ≤ 10 s);
 4. --uncertainty: the README's `detf uncertainty` (64 samples × 16 placements + the nominal curve ≈ 1100
    runs), wall time now and before issue 17 (old rule, no warm start, no shared mesh; target ratio ≤ 0.4);

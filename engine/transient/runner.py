@@ -24,9 +24,9 @@ mesh_points`) take the shared-mesh kernel instead (`engine.transient.shared`: th
 
 **Warm starts.** Of three or more settling tool runs of one case but for the tool's place (`_warm_key`), the
 one with the tool farthest from the bit is the pilot: it settles from the static state, and the others start
-at the check point where it did, in lockstep with one another, from its settled state: its shift from its static tensions and its velocities,
-taken at the same distance from the tool, on their own static states and meshes (`steppers.warm_from_state`),
-with a note; their settle blocks may start after WARM_FLOOR_SECONDS. Each run's own sample count starts when
+at the check point where it did, in lockstep with one another, from its settled state: its shift from its
+static tensions and its velocities, taken at the same distance from the tool, on their own static states and
+meshes (`steppers.warm_from_state`), with a note; their settle blocks may start after WARM_FLOOR_SECONDS. Each run's own sample count starts when
 it starts (`Job.start`).
 
 **Run length.** With `numerics.duration` given a run has that fixed length and averages after

@@ -244,7 +244,8 @@ def warm_from_state(settled: SettledState, model, tool_md: float):
     was; each node takes the settled run's velocity there. The run starts at time 0 (with the runs it steps
     with) and its tools' phases advance by ω × the settled run's time, so the forcing carries on where the
     settled run's was; the bit keeps the settled run's gap to the hole bottom and its on-bottom flag."""
-    if (len(settled.omegas) != model.n_tools or not np.allclose(settled.omegas, model.tool_omegas, rtol=1e-12, atol=0)
+    if (len(settled.omegas) != model.n_tools
+            or not np.allclose(settled.omegas, model.tool_omegas, rtol=1e-12, atol=0)
             or abs(settled.dt - model.dt) > 1e-12 * model.dt):
         return None
     offset = tool_md - settled.tool_md  # this run's MD minus the settled run's, at the same place to the tool
