@@ -65,6 +65,48 @@ def bit_update(v_trial, m, dt, fric, damp_c, wob_th, inv_c_rop, on_bottom, fixed
 
 
 @jit
+def sweep_nodes(u, v, k, dt_over_m, stick, stick_static, damp, load, contact_a, contact_b, contact_c, fric_coef,
+                update_contact, dt, n, diagnostics, acc_fric, acc_slide):
+    """One step of nodes 0 … n−1 of `advance` (the bit node is `advance`'s own): tensions, contact and the
+    stick test, in place; returns the tension of the element above the bit node (N).
+
+    A function of its own for speed, not for reuse: compiled inside `advance` (with the tools' loops around it)
+    this loop took 5.1 ns per node-step on the study case; alone, 1.07 ns, the same numbers to the last bit
+    (LLVM optimises the small loop that `advance` calls once per step much better: its flags are loop
+    invariants here)."""
+    t_prev = 0.0  # no element above the surface node
+    for i in range(n):
+        ui = u[i]
+        tension = k[i] * (u[i + 1] - ui)
+        force = tension - t_prev + load[i]
+        vt = v[i] + dt_over_m[i] * force
+        if update_contact:
+            # Contact from the instantaneous tension (mean of the two elements at the node).
+            tn = 0.5 * (tension + t_prev) if i > 0 else tension
+            wc2 = contact_a[i] * tn * tn + contact_b[i] * tn + contact_c[i]
+            jm = fric_coef[i] * math.sqrt(wc2 if wc2 > 0.0 else 0.0)
+            if v[i] == 0.0 and stick[i] > 0.0:
+                jm *= stick_static[i] / stick[i]  # at rest: μ_s
+        elif v[i] == 0.0:
+            jm = stick_static[i]  # at rest (exactly: it stuck last step, or starts still): μ_s
+        else:
+            jm = stick[i]
+        t_prev = tension
+        # Stick test: if friction can stop the node within this step, it sticks (v = 0);
+        # otherwise the friction impulse is taken off against the motion.
+        a = abs(vt) - jm
+        vf = math.copysign(a, vt) if a > 0.0 else 0.0
+        vn = vf * damp[i]
+        if diagnostics:
+            acc_fric[i] += vt - vf
+            if vn != 0.0:
+                acc_slide[i] += 1.0
+        v[i] = vn
+        u[i] = ui + dt * vn
+    return t_prev
+
+
+@jit
 def advance(u, v, k, dt_over_m, stick, stick_static, damp, load, mass, tool_node, tool_pair_node, tool_amp,
             tool_omega, tool_phase, bit_fric, bit_fric_static, bit_damp_c, wob_th, inv_c_rop, fixed_bit, contact_a,
             contact_b, contact_c, fric_coef, update_contact, dt, n_samples, steps_per_sample, state, out_wob,
@@ -110,35 +152,8 @@ def advance(u, v, k, dt_over_m, stick, stick_static, damp, load, mass, tool_node
                 if op >= 0:
                     saved_pair[jt] = load[op]
                     load[op] = saved_pair[jt] - f_osc
-            t_prev = 0.0  # no element above the surface node
-            for i in range(n):
-                ui = u[i]
-                tension = k[i] * (u[i + 1] - ui)
-                force = tension - t_prev + load[i]
-                vt = v[i] + dt_over_m[i] * force
-                if update_contact:
-                    # Contact from the instantaneous tension (mean of the two elements at the node).
-                    tn = 0.5 * (tension + t_prev) if i > 0 else tension
-                    wc2 = contact_a[i] * tn * tn + contact_b[i] * tn + contact_c[i]
-                    jm = fric_coef[i] * math.sqrt(wc2 if wc2 > 0.0 else 0.0)
-                    if v[i] == 0.0 and stick[i] > 0.0:
-                        jm *= stick_static[i] / stick[i]  # at rest: μ_s
-                elif v[i] == 0.0:
-                    jm = stick_static[i]  # at rest (exactly: it stuck last step, or starts still): μ_s
-                else:
-                    jm = stick[i]
-                t_prev = tension
-                # Stick test: if friction can stop the node within this step, it sticks (v = 0);
-                # otherwise the friction impulse is taken off against the motion.
-                a = abs(vt) - jm
-                vf = math.copysign(a, vt) if a > 0.0 else 0.0
-                vn = vf * damp[i]
-                if diagnostics:
-                    acc_fric[i] += vt - vf
-                    if vn != 0.0:
-                        acc_slide[i] += 1.0
-                v[i] = vn
-                u[i] = ui + dt * vn
+            t_prev = sweep_nodes(u, v, k, dt_over_m, stick, stick_static, damp, load, contact_a, contact_b,
+                                 contact_c, fric_coef, update_contact, dt, n, diagnostics, acc_fric, acc_slide)
             f_bit = load[n]
             for jt in range(n_tools - 1, -1, -1):
                 if tool_pair_node[jt] >= 0:
