@@ -213,6 +213,7 @@ def test_run_shows_results_and_exports_download(page, server_url, shots):
     assert page.detf_errors == []
 
 
+@pytest.mark.slow  # a two-session load measurement (≈ 10-25 s): in CI's slow run
 def test_two_sessions_run_at_once(browser, server_url, shots):
     """Two browser sessions run different studies at the same time; the second's widget round trips stay
     short while the runs are in flight, and both finish.

@@ -38,6 +38,7 @@ def round_trips_until_download(a, b, click, start_value, timeout=120.0):
     return times, got[0], time.perf_counter() - t0
 
 
+@pytest.mark.slow  # a two-session load measurement (≈ 10-25 s): in CI's slow run
 def test_report_and_plot_exports_leave_another_session_responsive(browser, server_url):
     """Session A downloads the report, then the trajectory as SVG; B's round trips meanwhile stay within the
     bounds, and A gets both files (the report with its pressure budget, the SVG with its axes)."""

@@ -115,6 +115,7 @@ def _bound(idle: float) -> float:
     return max(1.0, 2.0 * idle)
 
 
+@pytest.mark.slow  # a two-session load measurement (≈ 10-25 s): in CI's slow run
 def test_power_tower_refused_while_another_session_answers(browser, server_url):
     """'10**10**10 m' typed as the bit depth is refused at once (pint would compute a 10-billion-digit
     integer on the event loop, freezing every session); another session's round trip stays under 1 s."""
@@ -133,6 +134,7 @@ def test_power_tower_refused_while_another_session_answers(browser, server_url):
         p.context.close()
 
 
+@pytest.mark.slow  # a two-session load measurement (≈ 10-25 s): in CI's slow run
 def test_20k_digit_survey_refused_while_another_session_answers(browser, server_url, tmp_path):
     """A survey with a 20 000-digit MD (13 s of regex backtracking before) is refused while another session's
     round trip stays under 1 s."""
@@ -170,6 +172,7 @@ def test_oversized_uploads_refused_with_messages_and_memory_kept(page, server_ur
     assert server.rss() < base + 30 * 2**20, (base, server.rss())
 
 
+@pytest.mark.slow  # a two-session load measurement (≈ 10-25 s): in CI's slow run
 def test_closed_tab_stops_its_runs(browser, server_url, server):
     """Closing the tab mid-run: its run stops (the run watches its session's connection, 1 s grace) and the
     server's CPU is back to idle within 3 s (idle in one of the 2 s windows that follow). The run is long (600 s simulated per run, minutes of work) so

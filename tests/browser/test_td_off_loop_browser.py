@@ -173,6 +173,7 @@ def pings_until(b, done, start_value, after_s=2.0, period=0.25, timeout_s=60.0):
     raise AssertionError(f"not done within {timeout_s} s; round trips {times}")
 
 
+@pytest.mark.slow  # a two-session load measurement (≈ 10-25 s): in CI's slow run
 def test_a_refused_power_tower_in_a_length_box_leaves_another_session_pinging_at_4hz_responsive(browser, server_url):
     """'10**10**10 m' typed as the bit depth (pint would compute a 10-billion-digit integer) is refused by name,
     while session B pings at 4 Hz from just before it is typed until 2 s after the refusal is on screen: every
