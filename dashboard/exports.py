@@ -23,7 +23,7 @@ from dashboard import units as U
 from dashboard.plots.results import placement, static_profile, sweep_curve, wob_series
 from dashboard.plots.well import string_diagram, trajectory_frame, trajectory_plots
 from dashboard.runs.queue import LOOP_BEAT
-from dashboard.sentences import human, recommendation, recommended_words, shown_value
+from dashboard.sentences import geometry_assumed, human, recommendation, recommended_words, shown_value
 from dashboard.state import QUANTITIES, value_of
 from engine import csvsafe
 from engine.errors import InputError
@@ -437,9 +437,15 @@ def report_html(session, calibration=None) -> bytes:
         for row in string_df.itertuples(index=False))
     string_head = "".join(f"<th>{esc(c)}</th>" for c in string_df.columns)
     survey_notes = list(dict.fromkeys(list(getattr(session, "survey_notes", [])) + list(traj.notes)))
-    notes = [tools.in_words(n) for n in dict.fromkeys(list(case.notes) + (list(session.placement.notes)
-                                                                          if session.placement else [])
-                                                       + budget.notes(case, s)) if n not in survey_notes]
+    from engine.well.hydraulics import GEOMETRY_WHY
+
+    # A tool's assumed geometry in the report's units and words (the case's note has its keys and SI).
+    notes = [("" if len(case.tools) < 2 else f"Tool {i + 1}: ") + geometry_assumed(t, case.oscillators[i], s)
+             for i, t in enumerate(case.tools) if t.geometry_note]
+    notes += [tools.in_words(n) for n in dict.fromkeys(list(case.notes) + (list(session.placement.notes)
+                                                                           if session.placement else [])
+                                                       + budget.notes(case, s))
+              if n not in survey_notes and not n.endswith(GEOMETRY_WHY)]
     last = float(case.survey.md[-1])
     ext = case.bit_depth - last
     survey_text = (f"{esc(getattr(session, 'survey_source', '') or 'case file')}: {len(case.survey.md)} stations to "

@@ -142,3 +142,16 @@ def recommended_words(case, rec: dict, system: str) -> dict | None:
     except (InputError, KeyError, ValueError):
         return None
     return {**words, "snapped_m": snapped_m, "snapped": at}
+
+
+def geometry_assumed(settings, oscillator, system: str) -> str:
+    """The engine's note on a tool's assumed geometry (`ToolSettings.geometry_note`: case keys, SI) in the
+    page's words and units: 'Not given, assumed: Tool length 26.2 ft, Tool OD 6.772 in, … — a typical 6¾"
+    oscillator …'. `oscillator`: the tool's engine Oscillator (its values, SI)."""
+    from engine.well.hydraulics import GEOMETRY_WHY
+
+    parts = []
+    for k in settings.assumed:
+        label, dim = QUANTITIES.get(f"oscillator.{k}", ("Shock-tool length", "length"))[:2]
+        parts.append(f"{label} {U.shown(getattr(oscillator, k), dim, system)}")
+    return "Not given, assumed: " + ", ".join(parts) + " — " + GEOMETRY_WHY

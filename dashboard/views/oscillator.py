@@ -14,6 +14,7 @@ import panel as pn
 from dashboard import units as U
 from dashboard.common import Text
 from dashboard.forms import QuantityForm, quantity
+from dashboard.sentences import geometry_assumed
 from dashboard.state import QUANTITIES
 from dashboard import tools
 from engine.well.mwd import placement_limit
@@ -137,9 +138,11 @@ class OscillatorView(QuantityForm):
         if t.pressure_drop is not None:  # a pump pressure: bar or psi, as the standpipe gauge reads
             parts.append(f"pulse {U.shown(t.pressure_drop, 'pump_pressure', system)}, pump-open force "
                          f"{U.shown(t.pump_open_force, 'force', system)}")
-        src = "; ".join(f"{k}: {plain(v)}" for k, v in t.sources.items()
-                        if k in ("frequency", "force_amplitude", "pressure_drop"))
-        notes = [plain(tools.in_words(n)) for n in (*t.warnings, *t.assumptions)]
+        names = {"frequency": "Frequency", "force_amplitude": "Force amplitude", "pressure_drop": "Pulse"}
+        src = "; ".join(f"{names[k]}: {plain(v)}" for k, v in t.sources.items() if k in names)
+        osc = self.session.case.oscillators[self.session.selected]
+        notes = [plain(geometry_assumed(t, osc, system) if n == t.geometry_note else tools.in_words(n))
+                 for n in (*t.warnings, *t.assumptions)]
         return ", ".join(parts) + f". *{src}*" + "".join(f"\n\n⚠ {n}" for n in notes)
 
     def _wave_text(self) -> str:

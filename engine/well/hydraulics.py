@@ -31,6 +31,11 @@ CATALOGUE_PATH = Path(__file__).resolve().parents[2] / "data" / "tools.json"
 # whose geometry the study does not publish: a typical 6¾" (172 mm) oscillator + shock tool, ~1.2 t over 8 m).
 GEOMETRY_DEFAULTS = {"length": 8.0, "shock_tool_length": 4.0, "od": 0.172, "id": 0.076, "linear_mass": 150.0}
 GEOMETRY_KEYS = ("length", "shock_tool_length", "od", "id", "linear_mass")
+GEOMETRY_DIMS = {"length": "length", "shock_tool_length": "length", "od": "diameter", "id": "diameter",
+                 "linear_mass": "linear_mass"}  # how each is written (engine.units' display table)
+# Why a tool's geometry is assumed, and what it changes (typical values, not a data sheet's).
+GEOMETRY_WHY = ("a typical 6¾\" oscillator (~1.2 t over 8 m), not from a data sheet; the tool's mass and length "
+                "move the near-bit DETF peaks: give the tool's own or pick a catalogue tool")
 
 
 def frequency_at(flow_rate: float, flow_rate_ref: float, frequency_ref: float) -> float:
@@ -71,6 +76,8 @@ class ToolSettings:
     sources: dict = field(default_factory=dict)
     assumptions: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
+    assumed: tuple[str, ...] = ()  # the geometry keys (GEOMETRY_KEYS) given neither in the case nor the catalogue
+    geometry_note: str | None = None  # the one of `assumptions` about them (a page words them in its own units)
 
     def summary(self) -> dict:
         """SI numbers and their sources, for the CLI's JSON and the dashboard."""
@@ -116,10 +123,16 @@ def resolve_tool(given: dict, hydraulics: dict | None, catalogue: tuple[str, dic
             if key in GEOMETRY_KEYS:
                 sources[key] = "default (assumed)"
     assumed = [k for k in GEOMETRY_KEYS if sources.get(k) == "default (assumed)"]
+    geometry_note = None
     if assumed:
-        assumptions.append("; ".join(f"oscillator.{k} not given: assumed {values[k]:g} (SI)" for k in assumed)
-                           + " — a typical 6¾\" oscillator (~1.2 t over 8 m), not from a data sheet; the tool's mass "
-                             "and length move the near-bit DETF peaks: give the tool's own or pick a catalogue tool")
+        from engine.units import convert, display
+
+        def written(k):  # '8 m', '172 mm', '150 kg/m'
+            unit = display(GEOMETRY_DIMS[k], "si")
+            return f"{convert(values[k], GEOMETRY_DIMS[k], unit.unit):g} {unit.label}"
+        geometry_note = ("; ".join(f"oscillator.{k} not given: assumed {written(k)}" for k in assumed)
+                         + " — " + GEOMETRY_WHY)
+        assumptions.append(geometry_note)
     hyd = dict(cat.get("hydraulics") or {})
     hyd.update({k: v for k, v in (hydraulics or {}).items() if v is not None})
     hyd_label = "case file" if hydraulics else cat_label
@@ -179,7 +192,7 @@ def resolve_tool(given: dict, hydraulics: dict | None, catalogue: tuple[str, dic
                             pump_open_force_size=pump_open_size, flow_rate=flow_rate, flow_range=flow_range,
                             catalogue=cat_key,
                             catalogue_name=cat.get("name"), sources=sources, assumptions=tuple(assumptions),
-                            warnings=tuple(warnings))
+                            warnings=tuple(warnings), assumed=tuple(assumed), geometry_note=geometry_note)
     return values, settings
 
 

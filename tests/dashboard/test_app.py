@@ -897,3 +897,27 @@ def test_report_says_what_a_blank_numerics_input_means():
     cells = dict(_re.findall(r"<tr><td>([^<]+)</td><td>([^<]*)</td></tr>", html))
     assert cells["Simulated time"] == "accuracy-controlled"
     assert cells["Element length"].startswith("auto")
+
+
+def test_the_assumed_tool_geometry_is_worded_in_the_page_units_not_by_case_keys(ran_app):
+    """The study's tool gives no geometry: the Oscillator tab and the report say what was assumed by the
+    inputs' labels and in the page's units (the note said 'oscillator.length not given: assumed 8 (SI)')."""
+    s = ran_app.session
+    for system, length, od in (("si", "Tool length 8 m", "Tool OD 172 mm"), ("field", "Tool length 26.2 ft",
+                                                                           "Tool OD 6.772 in")):
+        s.units = system
+        try:
+            tab = plain_text(ran_app.oscillator._tool.object)
+            notes = exports.report_html(s).decode()
+            notes = notes[notes.index("<h2>Notes</h2>"):]
+            for text in (tab, notes):
+                assert length in text and od in text and "Not given, assumed" in text
+                assert "oscillator." not in text and "(SI)" not in text
+            assert "force_amplitude" not in tab
+        finally:
+            s.units = "si"
+
+
+def plain_text(markdown: str) -> str:
+    """A Markdown pane's text as read on the page (its backslash escapes gone)."""
+    return re.sub(r"\\(.)", r"\1", markdown)
