@@ -156,11 +156,17 @@ def test_oversized_survey_is_refused_without_dropping_the_connection(page, serve
     (tests/dashboard/test_hostile_input.py: a client that skips the browser's check)."""
     big = tmp_path / "huge_survey.csv"
     big.write_bytes(b"MD,Inc,Azi\n" + b"0,0,0\n" * (6 * 1024 * 1024 // 6))
+    sent = []  # bytes of each websocket message the page sends from the upload on
+    page.on("websocket", lambda ws: ws.on("framesent", lambda frame: sent.append(len(frame))))
     open_app(page, server_url)
     tab(page, "Trajectory")
+    page.wait_for_timeout(500)
+    sent.clear()
     page.locator(".detf-survey-dropper input.detf-drop-input").set_input_files(str(big))
     page.get_by_text("'huge_survey.csv' refused, previous trajectory kept: more than 5 MB").wait_for(timeout=20_000)
     page.get_by_text("— 150 stations").first.wait_for(timeout=5_000)  # the study survey kept
+    page.wait_for_timeout(1000)
+    assert sum(sent) < 100_000, sum(sent)  # refused before a part was sent (a part is 500 kB)
     assert round_trip(page) < 10
 
 

@@ -921,3 +921,19 @@ def test_the_assumed_tool_geometry_is_worded_in_the_page_units_not_by_case_keys(
 def plain_text(markdown: str) -> str:
     """A Markdown pane's text as read on the page (its backslash escapes gone)."""
     return re.sub(r"\\(.)", r"\1", markdown)
+
+
+def test_a_hidden_tab_redraws_when_shown_not_at_each_unit_switch():
+    """Off screen, the Rig data, Gain and Design map views keep a unit switch's redraw until their tab is
+    shown (a switch redrew every tab's plots, also of tabs never opened); shown, they catch up once."""
+    app = App()
+    app.main()  # the tabs: the first is shown, the others hidden
+    titles = [title for title, _ in app.tab_list()]
+    views = {"Rig data": (app.rig_data, lambda v: [p.object for p in v.panes.values()]),
+             "Where the gain comes from": (app.gain, lambda v: [v.plot.object])}
+    before = {name: get(view) for name, (view, get) in views.items()}
+    app.session.units = "field"
+    for name, (view, get) in views.items():
+        assert all(a is b for a, b in zip(get(view), before[name])), name  # not redrawn while hidden
+        app.load_tab(titles.index(name))
+        assert all(a is not b for a, b in zip(get(view), before[name])), name  # redrawn when shown
