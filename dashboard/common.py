@@ -52,12 +52,12 @@ class OnScreen:
     event loop per switch, and the browser's work for the hidden ones)."""
 
     _shown_now = True
+    _waiting = None  # the redraws kept while hidden, in order (a dict: each once)
 
     def on_screen(self, shown: bool) -> None:
         self._shown_now = shown
-        waiting = getattr(self, "_waiting", None)
-        if shown and waiting:
-            self._waiting = {}
+        if shown and self._waiting:
+            waiting, self._waiting = self._waiting, None
             for redraw in waiting:
                 redraw()
 
@@ -66,9 +66,7 @@ class OnScreen:
         if self._shown_now:
             redraw()
             return
-        if getattr(self, "_waiting", None) is None:
-            self._waiting = {}
-        self._waiting[redraw] = None
+        self._waiting = {**(self._waiting or {}), redraw: None}
 
 
 class OffLoop:

@@ -16,7 +16,7 @@ import param
 
 from dashboard import exports, uploads
 from dashboard import units as U
-from dashboard.common import Live, Text, ViewExportBar
+from dashboard.common import Live, OnScreen, Text, ViewExportBar
 from dashboard.plots.td import BroomFigure, broomstick_plot, buckling_profile
 from dashboard.runs.jobs import Job, stoppable
 from dashboard.runs.runner import Runner, TabOutbox
@@ -48,7 +48,7 @@ def _tool_md(case):
 TYPICAL_FIT_ITERATIONS = 5
 
 
-class TorqueDragView(pn.viewable.Viewer):
+class TorqueDragView(OnScreen, pn.viewable.Viewer):
     """The Torque & drag tab."""
 
     frictions = param.String(default="0.2, 0.3, 0.4", doc="Open-hole friction factors of the broomstick curves.")
@@ -104,9 +104,8 @@ class TorqueDragView(pn.viewable.Viewer):
         self.cancel_button = pn.widgets.Button(label="Cancel", color="warning", css_classes=["detf-td-cancel"],
                                                disabled=self.runner.param.running.rx.not_())
         self.cancel_button.on_click(lambda e: self.runner.cancel())
-        # Redrawn only while on screen (the app says when, `on_screen`): hidden, a new profile waits for the tab
-        # to be shown, so an edit on another tab does not pay for this tab's curves (≈ 70 ms of its round trip).
-        self._on_screen, self._behind = True, False
+        # Redrawn only while on screen (`OnScreen`): hidden, a new profile waits for the tab to be shown, so an
+        # edit on another tab does not pay for this tab's curves (≈ 70 ms of its round trip).
         session.param.watch(self._refresh, ["profile", "units"])
         session.param.watch(self._stale, ["case"])
         session.param.watch(self._new_well, ["case_changed"])
@@ -358,14 +357,6 @@ class TorqueDragView(pn.viewable.Viewer):
     def _redraw(self):
         self.broom_fig.show(**self._broom_payload())
 
-    def on_screen(self, shown: bool) -> None:
-        """The tab was shown (True) or hidden: shown, it catches up with what changed while hidden."""
-        self._on_screen = shown
-        if shown and self._behind:
-            self._behind = False
-            self._refresh()
-            self._redraw()
-
     def _units(self, *events) -> None:
         """A unit switch: the step box and the fit's words in the new units (drawn or not: they are text)."""
         self._show_step()
@@ -373,13 +364,17 @@ class TorqueDragView(pn.viewable.Viewer):
             self.fit_text.object = self._fit_words()
 
     def _refresh(self, *events):
-        if not self._on_screen:
-            self._behind = True
+        if not self._shown_now:  # hidden: the profile and the broomstick both catch up when shown
+            self.when_shown(self._show_profile)
+            self.when_shown(self._redraw)
             return
-        self.profile_live.send(self._profile_payload())
-        self.summary.object = self._summary_text()
+        self._show_profile()
         if any(e.name == "units" for e in events):
             self._redraw()
+
+    def _show_profile(self):
+        self.profile_live.send(self._profile_payload())
+        self.summary.object = self._summary_text()
 
     def _stale(self, *events):
         """A new case: the chart and the fit were for the previous one (the measured points stay)."""

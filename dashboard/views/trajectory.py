@@ -6,7 +6,7 @@ import panel as pn
 import param
 
 from dashboard import uploads
-from dashboard.common import HEADER_WRAP, ExportBar, Text
+from dashboard.common import HEADER_WRAP, ExportBar, OnScreen, Text
 from dashboard.forms import QuantityForm, TypedBox, quantity
 from dashboard.plots.bokeh_figures import DlsFigure, PathFigure
 from dashboard.plots.layouts import trajectory_layout
@@ -18,7 +18,7 @@ from engine.readers.tables import MAX_SURVEY_BYTES
 ACCEPTED = [".csv", ".tsv", ".txt", ".xlsx", ".xlsm", ".las"]
 
 
-class TrajectoryView(QuantityForm):
+class TrajectoryView(OnScreen, QuantityForm):
     """The well's survey and where the bit is."""
 
     bit_depth = quantity("bit_depth")
@@ -63,7 +63,6 @@ class TrajectoryView(QuantityForm):
         # Another well (opened, reset): the dropper's "Upload complete" of the old well's survey goes with it.
         # Not after this dropper's own survey: it says what it sent, and replacing it mid-answer is not needed.
         self._own_upload = False
-        self._behind = False  # off screen, a redraw waits here until the tab is shown (on_screen)
         session.param.watch(lambda e: None if self._own_upload else self._new_dropper(), ["case_changed"])
         self._show_azimuth()
 
@@ -150,20 +149,13 @@ class TrajectoryView(QuantityForm):
         for fig, key in zip(self.figures, ("plan", "section", "dls")):
             fig.show(lay[key])
 
-    def on_screen(self, shown: bool) -> None:
-        """Told by the app which tab is shown: off screen the plots and the table wait (a unit switch or a new
-        case redrew three HoloViews plots here, ≈ 0.2-0.5 s of the event loop, for a tab nobody looked at);
-        they catch up when the tab is shown."""
-        self._on_screen = shown
-        if shown and self._behind:
-            self._refresh()
-
     @param.depends("vs_azimuth", watch=True)
     def _refresh(self, *events):
-        if not getattr(self, "_on_screen", True):
-            self._behind = True
-            return
-        self._behind = False
+        # Off screen the plots and the table wait (`OnScreen`: a unit switch or a new case redrew three
+        # HoloViews plots here, ≈ 0.2-0.5 s of the event loop, for a tab nobody looked at).
+        self.when_shown(self._redraw)
+
+    def _redraw(self):
         self._draw()
         frame = trajectory_frame(self.session.trajectory, self.session.units, self.vs_azimuth)
         if list(frame.columns) != list(self.table.formatters):  # new formatters are new Bokeh models: only
